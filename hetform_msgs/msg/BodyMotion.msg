@@ -1,0 +1,8 @@
+# One vehicle's onboard motion sensing (compass + IMU + speed log).
+std_msgs/Header header        # stamp = sample time; frame_id = "agent_<id>/base_link"
+uint32 id                     # whose motion
+float64 heading               # theta [rad], world frame (the displacement-based premise: heading is known)
+geometry_msgs/Twist velocity  # body frame: linear.x = v_x, linear.y = v_y [m/s], angular.z = omega [rad/s]
+geometry_msgs/Accel acceleration  # time derivatives of those body components: dv_x/dt, dv_y/dt [m/s^2], domega/dt [rad/s^2]
+uint32[] links_up             # lockstep only, on an agent's own motion: neighbours whose link messages
+                              # with this same stamp were delivered; empty otherwise
