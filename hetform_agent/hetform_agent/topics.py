@@ -1,0 +1,93 @@
+"""Topic names and QoS of the hetform graph (design-notes section 1), shared by every node.
+
+QoS per topic, and why:
+- lockstep: every sensor, link, command and status topic is RELIABLE / KEEP_LAST(100) /
+  VOLATILE. A step is computed only when its inputs are complete, so nothing may be dropped;
+  depth 100 absorbs bursts when a process is briefly descheduled.
+- realtime: sensor and link topics are BEST_EFFORT / KEEP_LAST(5) (sensor data: a late sample
+  is worth less than the next one, and a lost one is covered by link_timeout); commands are
+  RELIABLE / KEEP_LAST(5) (a command is small and worth delivering).
+- `/sim/ground_truth` and `/agent_<i>/status`: RELIABLE / KEEP_LAST(100) in both modes (for
+  recording: nothing lost).
+- `/sim/markers`: RELIABLE / KEEP_LAST(1), low rate (visualisation only wants the newest).
+- `/clock`: RELIABLE / KEEP_LAST(1); rclpy's time source subscribes BEST_EFFORT, which
+  matches a reliable publisher.
+"""
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+MODES = ("lockstep", "realtime")
+
+
+def agent_namespace(agent_id: int) -> str:
+    """``/agent_<id>``: the namespace of agent ``id``'s node and topics."""
+    return f"/agent_{int(agent_id)}"
+
+
+def motion_topic(agent_id: int) -> str:
+    """Agent ``id``'s own onboard motion sensing (BodyMotion)."""
+    return f"{agent_namespace(agent_id)}/motion"
+
+
+def relative_pose_topic(observer_id: int, target_id: int) -> str:
+    """Observer's measurement of target's pose (RelativePose), one per directed edge target->observer."""
+    return f"{agent_namespace(observer_id)}/neighbors/agent_{int(target_id)}/relative_pose"
+
+
+def neighbour_motion_topic(observer_id: int, target_id: int) -> str:
+    """Target's broadcast BodyMotion as the observer hears it."""
+    return f"{agent_namespace(observer_id)}/neighbors/agent_{int(target_id)}/motion"
+
+
+def cmd_topic(agent_id: int) -> str:
+    """Agent ``id``'s command to its vehicle (ControlInput)."""
+    return f"{agent_namespace(agent_id)}/cmd"
+
+
+def status_topic(agent_id: int) -> str:
+    """Agent ``id``'s own view of the formation (FormationStatus)."""
+    return f"{agent_namespace(agent_id)}/status"
+
+
+GNSS_TOPIC = "/agent_0/gnss"
+GROUND_TRUTH_TOPIC = "/sim/ground_truth"
+MARKERS_TOPIC = "/sim/markers"
+CLOCK_TOPIC = "/clock"
+
+
+def progress_topic(participant: str) -> str:
+    """Where an extra lockstep participant (e.g. the recorder) reports the newest stamp it holds."""
+    return f"/hetform/{participant}/progress"
+
+
+def _profile(reliable: bool, depth: int) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.VOLATILE)
+
+
+def sensor_qos(mode: str) -> QoSProfile:
+    """QoS of own motion, relative pose, neighbour motion and GNSS."""
+    return _profile(True, 100) if mode == "lockstep" else _profile(False, 5)
+
+
+def command_qos(mode: str) -> QoSProfile:
+    """QoS of ``cmd``."""
+    return _profile(True, 100) if mode == "lockstep" else _profile(True, 5)
+
+
+def record_qos() -> QoSProfile:
+    """QoS of status, ground truth and progress topics: nothing lost for the recording."""
+    return _profile(True, 100)
+
+
+def markers_qos() -> QoSProfile:
+    """QoS of ``/sim/markers``."""
+    return _profile(True, 1)
+
+
+def clock_qos() -> QoSProfile:
+    """QoS of ``/clock``."""
+    return _profile(True, 1)
