@@ -1,0 +1,153 @@
+"""Child processes of a run: started so they cannot outlive the launcher, stopped in order.
+
+Every child gets ``PR_SET_PDEATHSIG`` = SIGTERM, so even a SIGKILLed launcher leaves no orphan;
+on a normal stop the children get SIGINT (rclpy's clean shutdown, bags finalised), then
+SIGTERM and SIGKILL after grace periods.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent() -> None:
+    """preexec hook: the kernel sends SIGTERM to the child when the launcher dies."""
+    libc = ctypes.CDLL("libc.so.6", use_errno=True)
+    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+
+
+@dataclass
+class Child:
+    """One node process of a run."""
+
+    name: str
+    argv: list[str]
+    log_path: Path
+    process: subprocess.Popen | None = None
+    expected_exit: bool = False  # set when the launcher stops it on purpose (a stop_agent fault)
+    stopped_at: float | None = None
+    _log: object = field(default=None, repr=False)
+
+    def start(self, env: dict[str, str]) -> None:
+        """Start the process, its stdout and stderr going to ``log_path``."""
+        self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed in close_log()
+        self.process = subprocess.Popen(self.argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
+                                        stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent)
+
+    @property
+    def pid(self) -> int:
+        """Process id."""
+        assert self.process is not None
+        return self.process.pid
+
+    def poll(self) -> int | None:
+        """Exit code, or None while running."""
+        return None if self.process is None else self.process.poll()
+
+    def signal(self, signum: int) -> None:
+        """Send ``signum`` if the process is still running."""
+        if self.process is not None and self.process.poll() is None:
+            self.process.send_signal(signum)
+
+    def close_log(self) -> None:
+        """Close the log file handle."""
+        if self._log is not None:
+            self._log.close()
+            self._log = None
+
+    def last_log_line(self) -> str:
+        """The last non-empty line the process wrote (for one-line error reports)."""
+        try:
+            lines = [line for line in self.log_path.read_text(errors="replace").splitlines() if line.strip()]
+        except OSError:
+            return ""
+        return lines[-1].strip() if lines else ""
+
+
+class ProcessGroup:
+    """The children of one run."""
+
+    def __init__(self, env: dict[str, str]) -> None:
+        self.env = env
+        self.children: dict[str, Child] = {}
+
+    def start(self, name: str, argv: Sequence[str], log_path: Path) -> Child:
+        """Start a named child."""
+        child = Child(name, list(argv), log_path)
+        child.start(self.env)
+        self.children[name] = child
+        return child
+
+    def kill(self, name: str) -> None:
+        """SIGKILL a child on purpose (the scenario's stop_agent fault)."""
+        child = self.children[name]
+        child.expected_exit = True
+        child.stopped_at = time.monotonic()
+        child.signal(signal.SIGKILL)
+
+    def unexpected_exits(self) -> list[tuple[Child, int]]:
+        """Children that ended on their own, with their exit codes."""
+        return [(c, code) for c in self.children.values()
+                if (code := c.poll()) is not None and not c.expected_exit]
+
+    def stop(self, names: Sequence[str], grace_s: float = 10.0) -> None:
+        """Stop the named children together: SIGINT, then SIGTERM, then SIGKILL after grace periods."""
+        children = [self.children[n] for n in names if n in self.children]
+        for child in children:
+            child.expected_exit = True
+        for signum, wait_s in ((signal.SIGINT, grace_s), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+            running = [c for c in children if c.poll() is None]
+            if not running:
+                break
+            for child in running:
+                child.signal(signum)
+            end = time.monotonic() + wait_s
+            for child in running:
+                self._wait(child, max(0.0, end - time.monotonic()))
+        for child in children:
+            child.close_log()
+
+    def stop_all(self, last: Sequence[str] = (), grace_s: float = 10.0) -> None:
+        """Stop every child, those named in ``last`` (e.g. the recorder) after all the others."""
+        self.stop([n for n in self.children if n not in last], grace_s)
+        self.stop([n for n in last if n in self.children], grace_s)
+
+    @staticmethod
+    def _wait(child: Child, timeout_s: float) -> None:
+        if child.process is None:
+            return
+        try:
+            child.process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            pass
+
+    def alive_pids(self) -> list[int]:
+        """Pids of children still running."""
+        return [c.pid for c in self.children.values() if c.poll() is None]
+
+
+def process_exists(pid: int) -> bool:
+    """True while ``pid`` is a live (non-zombie) process."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def kill_signal_name(code: int) -> str:
+    """'exit code 3' or 'killed by SIGKILL' for a Popen return code."""
+    if code < 0:
+        try:
+            return f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exit code {code}"

@@ -1,0 +1,90 @@
+"""RK4 integration of a vehicle's physical plant with zero-order-hold inputs and disturbances."""
+from __future__ import annotations
+
+import math
+from typing import Callable, Sequence
+
+from hetform_agent.vehicles import State, Vehicle
+
+DisturbanceFn = Callable[[float], Sequence[float]]
+"""t -> (delta_x, delta_y, delta_omega) in the sense of model (1)."""
+
+
+def _advance(state: Sequence[float], h: float, k: Sequence[float]) -> State:
+    """state + h * k for a 6-state."""
+    return (state[0] + h * k[0], state[1] + h * k[1], state[2] + h * k[2],
+            state[3] + h * k[3], state[4] + h * k[4], state[5] + h * k[5])
+
+
+def _rk4(vehicle: Vehicle, state: Sequence[float], actuators: Sequence[float], h: float,
+         d_start: Sequence[float], d_mid: Sequence[float], d_end: Sequence[float]) -> State:
+    """One classic RK4 step with the disturbance already evaluated at the stage times."""
+    f = vehicle.plant_derivative
+    half = 0.5 * h
+    k1 = f(state, actuators, d_start)
+    k2 = f(_advance(state, half, k1), actuators, d_mid)
+    k3 = f(_advance(state, half, k2), actuators, d_mid)
+    k4 = f(_advance(state, h, k3), actuators, d_end)
+    w = h / 6.0
+    return (state[0] + w * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
+            state[1] + w * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
+            state[2] + w * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),
+            state[3] + w * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
+            state[4] + w * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4]),
+            state[5] + w * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]))
+
+
+def rk4_step(vehicle: Vehicle, state: Sequence[float], actuators: Sequence[float], t: float, h: float,
+             disturbance_fn: DisturbanceFn) -> State:
+    """One classic fourth-order Runge-Kutta step of the vehicle's physical plant.
+
+    :param vehicle: the model whose ``plant_derivative`` is integrated.
+    :param state: [x, y, theta, v_x, v_y, omega] at t.
+    :param actuators: physical inputs, held constant over the step (zero-order hold).
+    :param t: start time [s].
+    :param h: step length [s].
+    :param disturbance_fn: the disturbance of model (1) as a function of time, evaluated at
+        the stage times t, t + h/2, t + h.
+    :returns: the state at t + h.
+    """
+    return _rk4(vehicle, state, actuators, h, disturbance_fn(t), disturbance_fn(t + 0.5 * h),
+                disturbance_fn(t + h))
+
+
+def substep_count(period: float, max_substep_s: float) -> int:
+    """The number of equal substeps of at most max_substep_s that make up one period.
+
+    :param period: the interval to split [s], > 0.
+    :param max_substep_s: the longest allowed substep [s], > 0.
+    :returns: at least 1.
+    """
+    # The tolerance keeps 0.01 / 0.001 = 10.000000000000002 from becoming 11 substeps.
+    return max(1, math.ceil(period / max_substep_s - 1e-9))
+
+
+def integrate(vehicle: Vehicle, state: Sequence[float], actuators: Sequence[float], t0: float,
+              period: float, disturbance_fn: DisturbanceFn, max_substep_s: float = 1e-3) -> State:
+    """Integrate the plant over one control period with equal RK4 substeps <= max_substep_s.
+
+    The substep boundaries are t0 + k * period / n, so the disturbance evaluated at the end of
+    one substep is reused at the start of the next.
+
+    :param vehicle: the model whose ``plant_derivative`` is integrated.
+    :param state: [x, y, theta, v_x, v_y, omega] at t0.
+    :param actuators: physical inputs, held over the whole period (zero-order hold).
+    :param t0: start time [s].
+    :param period: length of the control period [s].
+    :param disturbance_fn: the disturbance of model (1) as a function of time.
+    :param max_substep_s: the longest RK4 substep [s].
+    :returns: the state at t0 + period.
+    """
+    n = substep_count(period, max_substep_s)
+    h = period / n
+    t_start = t0
+    d_start = disturbance_fn(t_start)
+    for k in range(1, n + 1):
+        t_end = t0 + k * h
+        d_end = disturbance_fn(t_end)
+        state = _rk4(vehicle, state, actuators, h, d_start, disturbance_fn(0.5 * (t_start + t_end)), d_end)
+        t_start, d_start = t_end, d_end
+    return state

@@ -1,0 +1,608 @@
+"""The pure world: every plant, the agents' measurements, the radio links and the ground truth.
+
+No ROS here: the simulator node and the ROS-free benchmark loop both drive a :class:`World`.
+Per control period t_k = k * control_period_s:
+
+1. ``measure()`` synthesises what the world offers at t_k: each agent's own motion (heading,
+   body velocity and the plant derivative under the held command and the disturbance at t_k),
+   every link sample delivered at t_k (relative pose of the source in the target's body frame
+   plus the source's motion, stamped with the instant it was taken), and a vehicle leader's GNSS.
+2. ``step(commands)`` guards the commands, integrates every plant over the period with RK4
+   substeps (zero-order hold), moves a virtual leader exactly along its path, and advances t.
+
+Link faults act on one directed edge j -> i (so only agent i notices): ``break`` delivers
+nothing while active, ``loss`` drops each sample with probability ``value`` (one seeded
+numpy Generator per edge), ``delay`` delivers the sample taken ``value`` seconds earlier
+(rounded to whole control periods) with its original stamp. A fault is active for
+start_s <= t < end_s (end_s < 0: for ever). The same config gives bit-identical results.
+"""
+from __future__ import annotations
+
+import math
+import numbers
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any, Callable, Literal, Mapping, NamedTuple, Sequence
+
+import numpy as np
+
+from hetform_agent.expression import Expression, ExpressionError
+from hetform_agent.offsets import Offset
+from hetform_agent.paths import reference_motion, wrap_angle
+from hetform_agent.vehicles import State, Vehicle
+
+from .plant import integrate
+
+LEADER_ID = 0
+"""The group leader's id (Sec. 2.3)."""
+
+FAULT_KINDS = ("break", "loss", "delay")
+
+_MIN_DESIRED_SPEED_MPS = 1e-6
+"""Below this desired speed the heading component of the formation error is 0 (undefined)."""
+
+
+class WorldConfigError(ValueError):
+    """A world configuration that cannot be simulated."""
+
+
+class WorldError(RuntimeError):
+    """A misuse of a running world (e.g. a command for an agent without a plant)."""
+
+
+class Divergence(WorldError):
+    """A plant left the finite state space or exceeded the speed bound."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Configuration
+
+
+@dataclass(frozen=True)
+class AgentConfig:
+    """One vehicle with a plant: the leader 0 (when a vehicle) or a follower.
+
+    :param id: agent id (0 is the leader).
+    :param vehicle: its model.
+    :param initial_pose: [x, y, theta] at t = 0 [m, m, rad]; every vehicle starts at rest.
+    :param disturbance: (delta_x, delta_y, delta_omega) expression texts in t, model (1).
+    :param actuator_min: lower limits of the physical inputs (``vehicle.actuator_names``), or None.
+    :param actuator_max: upper limits, or None.
+    """
+
+    id: int
+    vehicle: Vehicle
+    initial_pose: tuple[float, float, float]
+    disturbance: tuple[str, str, str] = ("0", "0", "0")
+    actuator_min: tuple[float, float] | None = None
+    actuator_max: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class LeaderConfig:
+    """The leader: a ``vehicle`` (agent 0 has a plant and a node) or ``virtual`` (moved along ``path``).
+
+    :param type: ``vehicle`` or ``virtual``.
+    :param path: a :mod:`hetform_agent.paths` path; required for a virtual leader.
+    """
+
+    type: Literal["vehicle", "virtual"] = "vehicle"
+    path: Any = None
+
+
+@dataclass(frozen=True)
+class EdgeConfig:
+    """Directed edge source j -> target i: i hears j with weight w_ij and offset d_ij(t), Eq. (5)."""
+
+    source: int
+    target: int
+    weight: float
+    offset: Offset
+
+
+@dataclass(frozen=True)
+class FaultConfig:
+    """A link fault on edge source -> target, active for start_s <= t < end_s (end_s < 0: for ever).
+
+    :param kind: ``break``, ``loss`` or ``delay``.
+    :param value: loss probability in [0, 1], or delay [s] (rounded to whole control periods);
+        unused for a break.
+    """
+
+    kind: Literal["break", "loss", "delay"]
+    source: int
+    target: int
+    start_s: float = 0.0
+    end_s: float = -1.0
+    value: float = 0.0
+
+    def active(self, t: float) -> bool:
+        """True while the fault acts at time t [s]."""
+        return self.start_s <= t and (self.end_s < 0.0 or t < self.end_s)
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """Everything the world simulates.
+
+    :param agents: every vehicle with a plant (includes agent 0 for a vehicle leader).
+    :param edges: the communication graph (Sec. 2.3).
+    :param leader: vehicle or virtual leader.
+    :param faults: link faults.
+    :param control_period_s: sampling period of measurements and commands [s].
+    :param max_substep_s: longest RK4 substep [s].
+    :param max_speed_mps: a body speed above this is reported as divergence [m/s].
+    :param seed: seed of the packet-loss generators.
+    """
+
+    agents: tuple[AgentConfig, ...]
+    edges: tuple[EdgeConfig, ...]
+    leader: LeaderConfig = field(default_factory=LeaderConfig)
+    faults: tuple[FaultConfig, ...] = ()
+    control_period_s: float = 0.01
+    max_substep_s: float = 1e-3
+    max_speed_mps: float = 50.0
+    seed: int = 0
+
+
+# ---------------------------------------------------------------------------------------------
+# Outputs
+
+
+class MotionSample(NamedTuple):
+    """One vehicle's motion at t (the BodyMotion message): world heading, body velocities and
+    their time derivatives."""
+
+    id: int
+    t: float
+    heading: float
+    v_x: float
+    v_y: float
+    omega: float
+    dv_x: float
+    dv_y: float
+    domega: float
+
+
+class LinkSample(NamedTuple):
+    """What edge source j -> target i delivers: j's pose in i's body frame and j's motion, both
+    taken at ``t`` (older than the delivery instant under a delay).
+
+    dx, dy = R(theta_i)^T (p_j - p_i) [m]; dtheta = theta_j - theta_i wrapped to (-pi, pi].
+    """
+
+    source: int
+    target: int
+    t: float
+    dx: float
+    dy: float
+    dtheta: float
+    motion: MotionSample
+
+
+class Measurement(NamedTuple):
+    """Everything the world offers at the sample instant t.
+
+    :param own: each agent's own motion, by id (agents with a plant only).
+    :param links: the link samples delivered at t, by edge (source, target).
+    :param links_up: per agent with a plant, the sources whose sample stamped t was delivered at t
+        (sorted; the ``links_up`` field of the agent's own motion).
+    :param gnss: a vehicle leader's world position, None for a virtual leader.
+    """
+
+    t: float
+    own: dict[int, MotionSample]
+    links: dict[tuple[int, int], LinkSample]
+    links_up: dict[int, tuple[int, ...]]
+    gnss: tuple[float, float] | None
+
+
+class VehicleTruth(NamedTuple):
+    """One vehicle's true state (the VehicleState message).
+
+    formation_error: Eq. (5) for x, y with the weights in force; theta: the heading error
+    relative to the desired velocity direction (see :meth:`World.ground_truth`); zeros for the leader.
+    """
+
+    id: int
+    vehicle_type: str
+    x: float
+    y: float
+    theta: float
+    v_x: float
+    v_y: float
+    omega: float
+    actuators: tuple[float, ...]
+    formation_error: tuple[float, float, float]
+
+
+class CommandRejected(NamedTuple):
+    """A command that never reached the plant; the agent's last valid command is held."""
+
+    id: int
+    t: float
+    command: tuple[float, ...]
+    reason: str
+
+
+# ---------------------------------------------------------------------------------------------
+# The world
+
+
+DisturbanceFn = Callable[[float], tuple[float, float, float]]
+
+
+def _disturbance_cache(texts: tuple[str, str, str], where: str) -> tuple[DisturbanceFn, dict[float, Any]]:
+    """A memoised t -> (delta_x, delta_y, delta_omega); agents with the same texts share it.
+
+    Every plant is integrated on the same stage times, so one evaluation serves all of them.
+    """
+    try:
+        fx, fy, fw = (Expression.parse(text).value for text in texts)
+    except ExpressionError as err:
+        raise WorldConfigError(f"{where}: disturbance: {err}") from None
+    cache: dict[float, tuple[float, float, float]] = {}
+
+    def disturbance(t: float) -> tuple[float, float, float]:
+        value = cache.get(t)
+        if value is None:
+            value = cache[t] = (fx(t), fy(t), fw(t))
+        return value
+
+    return disturbance, cache
+
+
+class _Plant:
+    """Mutable per-agent simulation state."""
+
+    def __init__(self, config: AgentConfig, disturbance: DisturbanceFn) -> None:
+        self.id = config.id
+        self.vehicle = config.vehicle
+        x, y, theta = config.initial_pose
+        self.state: State = (float(x), float(y), float(theta), 0.0, 0.0, 0.0)
+        self.disturbance = disturbance
+        self.actuator_min = config.actuator_min
+        self.actuator_max = config.actuator_max
+        self.command: tuple[float, float] = (0.0, 0.0)
+
+
+class _Link:
+    """One edge with its faults and, if it has a delay, a history of samples."""
+
+    def __init__(self, config: EdgeConfig, faults: list[FaultConfig], seed: int, period: float) -> None:
+        self.source, self.target = config.source, config.target
+        self.weight = float(config.weight)
+        self.offset = config.offset
+        self.breaks = [f for f in faults if f.kind == "break"]
+        self.losses = [f for f in faults if f.kind == "loss"]
+        self.delays = [(f, round(f.value / period)) for f in faults if f.kind == "delay"]
+        self.rng = np.random.default_rng([seed, config.source, config.target]) if self.losses else None
+        depth = max((steps for _, steps in self.delays), default=0)
+        self.history: deque[LinkSample] | None = deque(maxlen=depth + 1) if depth else None
+
+    def broken(self, t: float) -> bool:
+        """True while a break is active: the edge is out of force."""
+        return any(f.active(t) for f in self.breaks)
+
+    def deliver(self, sample: LinkSample, t: float) -> LinkSample | None:
+        """The sample this edge delivers at t, given the one taken now; None if nothing arrives."""
+        if self.history is not None:
+            self.history.append(sample)
+        if self.broken(t):
+            return None
+        steps = max((steps for f, steps in self.delays if f.active(t)), default=0)
+        if steps:
+            if steps >= len(self.history):
+                return None
+            sample = self.history[-1 - steps]
+        for loss in self.losses:
+            if loss.active(t) and self.rng.random() < loss.value:
+                return None
+        return sample
+
+
+class World:
+    """All plants, measurements, link faults, command guards and the ground truth (Eq. (5)).
+
+    :param config: the world to simulate.
+    :raises WorldConfigError: if the configuration is inconsistent.
+    """
+
+    def __init__(self, config: WorldConfig) -> None:
+        _validate(config)
+        self.config = config
+        self._period = float(config.control_period_s)
+        self._k = 0
+        caches: dict[tuple[str, str, str], tuple[DisturbanceFn, dict]] = {}
+        self._plants: dict[int, _Plant] = {}
+        for agent in sorted(config.agents, key=lambda a: a.id):
+            texts = tuple(agent.disturbance)
+            if texts not in caches:
+                caches[texts] = _disturbance_cache(texts, f"agent {agent.id}")
+            self._plants[agent.id] = _Plant(agent, caches[texts][0])
+        self._caches = [cache for _, cache in caches.values()]
+        self._virtual_path = config.leader.path if config.leader.type == "virtual" else None
+        faults: dict[tuple[int, int], list[FaultConfig]] = {}
+        for fault in config.faults:
+            faults.setdefault((fault.source, fault.target), []).append(fault)
+        self._links = [_Link(e, faults.get((e.source, e.target), []), config.seed, self._period)
+                       for e in sorted(config.edges, key=lambda e: (e.target, e.source))]
+        self._incoming: dict[int, list[_Link]] = {}
+        for link in self._links:
+            self._incoming.setdefault(link.target, []).append(link)
+        self._measurement: Measurement | None = None
+        self._divergence: Divergence | None = None
+        self.rejected: dict[int, int] = {i: 0 for i in self._plants}
+        """Number of rejected commands per agent."""
+
+    @property
+    def t(self) -> float:
+        """The current time t_k = k * control_period_s [s]."""
+        return self._k * self._period
+
+    @property
+    def agent_ids(self) -> tuple[int, ...]:
+        """Ids of the agents with a plant, ascending."""
+        return tuple(self._plants)
+
+    def state(self, agent_id: int) -> State:
+        """The true state [x, y, theta, v_x, v_y, omega] of an agent with a plant."""
+        return self._plant(agent_id).state
+
+    def _plant(self, agent_id: int) -> _Plant:
+        plant = self._plants.get(agent_id)
+        if plant is None:
+            raise WorldError(f"agent {agent_id} has no plant (agents: {', '.join(map(str, self._plants))})")
+        return plant
+
+    # -- measurements ---------------------------------------------------------------------------
+
+    def _motion(self, agent_id: int, t: float) -> tuple[float, float, float, MotionSample]:
+        """World position and motion of any agent (a virtual leader included) at t."""
+        plant = self._plants.get(agent_id)
+        if plant is None:
+            ref = reference_motion(self._virtual_path, t)
+            return ref.x, ref.y, ref.heading, MotionSample(agent_id, t, ref.heading, ref.v_x, ref.v_y, ref.omega,
+                                                           ref.dv_x, ref.dv_y, ref.domega)
+        state = plant.state
+        deriv = plant.vehicle.plant_derivative(state, plant.command, plant.disturbance(t))
+        return state[0], state[1], state[2], MotionSample(agent_id, t, state[2], state[3], state[4], state[5],
+                                                          deriv[3], deriv[4], deriv[5])
+
+    def measure(self) -> Measurement:
+        """What the world offers at the current instant (taken once per instant, then cached).
+
+        :returns: own motions, delivered link samples, links_up and a vehicle leader's GNSS.
+        """
+        if self._measurement is not None and self._measurement.t == self.t:
+            return self._measurement
+        t = self.t
+        poses: dict[int, tuple[float, float, float, MotionSample]] = {i: self._motion(i, t) for i in self._plants}
+        if self._virtual_path is not None:
+            poses[LEADER_ID] = self._motion(LEADER_ID, t)
+        links: dict[tuple[int, int], LinkSample] = {}
+        links_up: dict[int, list[int]] = {i: [] for i in self._plants}
+        for link in self._links:
+            x_j, y_j, theta_j, motion_j = poses[link.source]
+            x_i, y_i, theta_i, _ = poses[link.target]
+            c, s = math.cos(theta_i), math.sin(theta_i)
+            ex, ey = x_j - x_i, y_j - y_i
+            taken = LinkSample(link.source, link.target, t, c * ex + s * ey, -s * ex + c * ey,
+                               wrap_angle(theta_j - theta_i), motion_j)
+            delivered = link.deliver(taken, t)
+            if delivered is not None:
+                links[(link.source, link.target)] = delivered
+                # links_up promises messages stamped t: a delayed sample (older stamp) is
+                # delivered but not announced, so a lockstep agent never waits for it.
+                if delivered.t == t:
+                    links_up[link.target].append(link.source)
+        leader = self._plants.get(LEADER_ID)
+        gnss = (leader.state[0], leader.state[1]) if leader is not None else None
+        self._measurement = Measurement(t, {i: pose[3] for i, pose in poses.items() if i in self._plants},
+                                        links, {i: tuple(sorted(up)) for i, up in links_up.items()}, gnss)
+        return self._measurement
+
+    # -- stepping -------------------------------------------------------------------------------
+
+    def _guard(self, plant: _Plant, command: Sequence[float], t: float) -> CommandRejected | None:
+        """None if the command may reach the plant, else why not."""
+        names = plant.vehicle.actuator_names
+        try:
+            values = tuple(float(v) for v in command)
+        except (TypeError, ValueError):
+            return CommandRejected(plant.id, t, (), f"not a sequence of numbers: {command!r}")
+        reason = None
+        if len(values) != len(names):
+            reason = f"expected {len(names)} actuator values ({', '.join(names)}), got {len(values)}"
+        elif not all(math.isfinite(v) for v in values):
+            reason = "not finite: " + ", ".join(f"{n} = {v}" for n, v in zip(names, values))
+        else:
+            for n, v, low, high in zip(names, values, plant.actuator_min or (-math.inf,) * 2,
+                                       plant.actuator_max or (math.inf,) * 2):
+                if v < low:
+                    reason = f"{n} = {v:g} below its minimum {low:g}"
+                    break
+                if v > high:
+                    reason = f"{n} = {v:g} above its maximum {high:g}"
+                    break
+        return None if reason is None else CommandRejected(plant.id, t, values, reason)
+
+    def step(self, commands: Mapping[int, Sequence[float]]) -> list[CommandRejected]:
+        """Apply the commands and integrate every plant over one control period.
+
+        A command with a non-finite value, the wrong length or a value outside the agent's
+        actuator limits never reaches the plant: it is rejected, counted in ``rejected`` and
+        the agent's last valid command is held; so is the last command of an agent that sent none.
+
+        :param commands: physical inputs per agent id, in ``vehicle.actuator_names`` order.
+        :returns: the rejected commands of this step (for the node to log).
+        :raises WorldError: for a command to an agent without a plant.
+        :raises Divergence: "diverged: agent N at t = X.XXX s" when a state is not finite or a
+            body speed exceeds ``max_speed_mps``; the world is left at that instant (its ground
+            truth is available) and every later ``step`` raises the same.
+        """
+        if self._divergence is not None:
+            raise self._divergence
+        self.measure()  # link histories and loss draws must not depend on whether the caller measured
+        t0 = self.t
+        events = []
+        for agent_id, command in commands.items():
+            plant = self._plant(agent_id)
+            rejected = self._guard(plant, command, t0)
+            if rejected is None:
+                plant.command = (float(command[0]), float(command[1]))
+            else:
+                self.rejected[agent_id] += 1
+                events.append(rejected)
+        period, substep = self._period, self.config.max_substep_s
+        for plant in self._plants.values():
+            plant.state = integrate(plant.vehicle, plant.state, plant.command, t0, period, plant.disturbance, substep)
+        for cache in self._caches:
+            cache.clear()
+        self._k += 1
+        bound = self.config.max_speed_mps
+        for plant in self._plants.values():
+            state = plant.state
+            if not all(math.isfinite(v) for v in state) or math.hypot(state[3], state[4]) > bound:
+                self._divergence = Divergence(f"diverged: agent {plant.id} at t = {self.t:.3f} s")
+                raise self._divergence
+        return events
+
+    # -- ground truth ---------------------------------------------------------------------------
+
+    def weights_in_force(self, agent_id: int) -> dict[int, float]:
+        """w_ij renormalised over agent i's edges that are not broken now (Eq. (5)).
+
+        Loss and delay do not change the weights. With every edge broken the nominal weights are
+        kept, so the formation error still says how far the agent is from its place.
+
+        :returns: source id -> weight, summing to 1; empty for the leader.
+        """
+        links = self._incoming.get(agent_id, [])
+        t = self.t
+        live = [link for link in links if not link.broken(t)] or links
+        total = sum(link.weight for link in live)
+        return {link.source: link.weight / total for link in live}
+
+    def ground_truth(self) -> list[VehicleTruth]:
+        """Every vehicle's true state at the current instant, the leader first.
+
+        formation_error: x, y components are e_i = p_i - sum_j w_ij (p_j + d_ij(t)) (Eq. (5))
+        with ``weights_in_force``; the theta component is wrap(theta_i - atan2(u_y, u_x)) with
+        u = sum_j w_ij (p_j' + d_ij'(t)) the desired velocity, i.e. the heading error against
+        the direction a vessel or robot points along at steady state (0 when |u| < 1e-6 m/s; for
+        a PVTOL follower only indicative). The leader's is (0, 0, 0).
+
+        :returns: one entry per vehicle; a virtual leader has vehicle_type ``virtual`` and no actuators.
+        """
+        t = self.t
+        world: dict[int, tuple[float, float, float, float, float]] = {}
+        truths: dict[int, list[Any]] = {}
+        if self._virtual_path is not None:
+            ref = reference_motion(self._virtual_path, t)
+            c, s = math.cos(ref.heading), math.sin(ref.heading)
+            world[LEADER_ID] = (ref.x, ref.y, ref.heading, c * ref.v_x - s * ref.v_y, s * ref.v_x + c * ref.v_y)
+            truths[LEADER_ID] = [LEADER_ID, "virtual", ref.x, ref.y, ref.heading, ref.v_x, ref.v_y, ref.omega, ()]
+        for plant in self._plants.values():
+            x, y, theta, v_x, v_y, omega = plant.state
+            c, s = math.cos(theta), math.sin(theta)
+            world[plant.id] = (x, y, theta, c * v_x - s * v_y, s * v_x + c * v_y)
+            truths[plant.id] = [plant.id, plant.vehicle.kind, x, y, theta, v_x, v_y, omega, plant.command]
+        links = {(link.source, link.target): link for link in self._links}
+        result = []
+        for agent_id in sorted(truths):
+            weights = self.weights_in_force(agent_id)
+            if not weights:
+                error = (0.0, 0.0, 0.0)
+            else:
+                x_i, y_i, theta_i, _, _ = world[agent_id]
+                qbar_x = qbar_y = u_x = u_y = 0.0
+                for source, w in weights.items():
+                    (d_x, d_y), (dd_x, dd_y), _ = links[(source, agent_id)].offset.evaluate(t)
+                    x_j, y_j, _, vx_j, vy_j = world[source]
+                    qbar_x += w * (x_j + d_x)
+                    qbar_y += w * (y_j + d_y)
+                    u_x += w * (vx_j + dd_x)
+                    u_y += w * (vy_j + dd_y)
+                heading_error = (wrap_angle(theta_i - math.atan2(u_y, u_x))
+                                 if math.hypot(u_x, u_y) >= _MIN_DESIRED_SPEED_MPS else 0.0)
+                error = (x_i - qbar_x, y_i - qbar_y, heading_error)
+            result.append(VehicleTruth(*truths[agent_id], error))
+        return result
+
+
+def _validate(config: WorldConfig) -> None:
+    """Raise WorldConfigError with a short reason for an inconsistent configuration."""
+    def finite(value: float, what: str) -> None:
+        if not isinstance(value, numbers.Real) or isinstance(value, bool) or not math.isfinite(value):
+            raise WorldConfigError(f"{what} must be a finite number, got {value!r}")
+
+    for value, what in ((config.control_period_s, "control_period_s"), (config.max_substep_s, "max_substep_s"),
+                        (config.max_speed_mps, "max_speed_mps")):
+        finite(value, what)
+        if value <= 0:
+            raise WorldConfigError(f"{what} must be positive, got {value}")
+    ids = [a.id for a in config.agents]
+    if len(set(ids)) != len(ids):
+        raise WorldConfigError(f"duplicate agent ids in {sorted(ids)}")
+    if any(i < 0 for i in ids):
+        raise WorldConfigError(f"agent ids must be non-negative, got {sorted(ids)}")
+    leader = config.leader
+    if leader.type == "vehicle":
+        if LEADER_ID not in ids:
+            raise WorldConfigError("a vehicle leader needs agent 0 among the agents")
+    elif leader.type == "virtual":
+        if LEADER_ID in ids:
+            raise WorldConfigError("a virtual leader has no plant: agent 0 must not be among the agents")
+        if leader.path is None:
+            raise WorldConfigError("a virtual leader needs a path")
+    else:
+        raise WorldConfigError(f"unknown leader type {leader.type!r} (known: vehicle, virtual)")
+    for agent in config.agents:
+        if not isinstance(agent.vehicle, Vehicle):
+            raise WorldConfigError(f"agent {agent.id}: vehicle must be a Vehicle, got {type(agent.vehicle).__name__}")
+        if len(agent.initial_pose) != 3:
+            raise WorldConfigError(f"agent {agent.id}: initial_pose must be [x, y, theta]")
+        for value in agent.initial_pose:
+            finite(value, f"agent {agent.id}: initial_pose")
+        if len(agent.disturbance) != 3:
+            raise WorldConfigError(
+                f"agent {agent.id}: disturbance must be 3 expressions (delta_x, delta_y, delta_omega)")
+        for limits, what in ((agent.actuator_min, "actuator_min"), (agent.actuator_max, "actuator_max")):
+            if limits is None:
+                continue
+            if len(limits) != 2:
+                raise WorldConfigError(f"agent {agent.id}: {what} must have 2 values")
+            for value in limits:
+                finite(value, f"agent {agent.id}: {what}")
+        if agent.actuator_min is not None and agent.actuator_max is not None and any(
+                low > high for low, high in zip(agent.actuator_min, agent.actuator_max)):
+            raise WorldConfigError(f"agent {agent.id}: actuator_min exceeds actuator_max")
+    known = set(ids) | {LEADER_ID}
+    edges = set()
+    for edge in config.edges:
+        key = (edge.source, edge.target)
+        if edge.source not in known or edge.target not in known:
+            raise WorldConfigError(f"edge {edge.source}->{edge.target}: unknown agent")
+        if edge.target == LEADER_ID:
+            raise WorldConfigError(f"edge {edge.source}->0: the leader receives from nobody (Assumption 2)")
+        if edge.source == edge.target:
+            raise WorldConfigError(f"edge {edge.source}->{edge.target}: self-loop")
+        if key in edges:
+            raise WorldConfigError(f"edge {edge.source}->{edge.target}: duplicate")
+        finite(edge.weight, f"edge {edge.source}->{edge.target}: weight")
+        if edge.weight <= 0:
+            raise WorldConfigError(f"edge {edge.source}->{edge.target}: weight must be positive, got {edge.weight}")
+        edges.add(key)
+    for fault in config.faults:
+        where = f"fault {fault.kind} on {fault.source}->{fault.target}"
+        if fault.kind not in FAULT_KINDS:
+            raise WorldConfigError(f"unknown fault kind {fault.kind!r} (known: {', '.join(FAULT_KINDS)})")
+        if (fault.source, fault.target) not in edges:
+            raise WorldConfigError(f"{where}: no such edge")
+        for value, what in ((fault.start_s, "start_s"), (fault.end_s, "end_s"), (fault.value, "value")):
+            finite(value, f"{where}: {what}")
+        if fault.kind == "loss" and not 0.0 <= fault.value <= 1.0:
+            raise WorldConfigError(f"{where}: loss probability must be in [0, 1], got {fault.value}")
+        if fault.kind == "delay" and fault.value < 0.0:
+            raise WorldConfigError(f"{where}: delay must be non-negative, got {fault.value}")

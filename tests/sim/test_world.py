@@ -1,0 +1,302 @@
+"""The pure world: geometry, link faults, command guards, divergence and the ground truth."""
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+
+import pytest
+
+from hetform_agent.offsets import Offset
+from hetform_agent.paths import line_path, reference_motion, sine_path
+from hetform_agent.vehicles import VesselDiagonal, make_vehicle
+from hetform_sim.plant import integrate
+from hetform_sim.world import (AgentConfig, CommandRejected, Divergence, EdgeConfig, FaultConfig, LeaderConfig,
+                               World, WorldConfig, WorldConfigError, WorldError)
+
+VESSEL = make_vehicle("vessel_diagonal", "eq29")
+ROBOT = make_vehicle("diff_drive", "eq31")
+PAPER = ("0.25*sin(t) + 0.5*sin(20*t)", "0", "0.4*sin(t) + 0.5*sin(10*t)")
+ZERO = Offset.constant(0.0, 0.0)
+
+
+def _chain(faults=(), n=3, **kwargs):
+    """Vehicle leader 0 and followers 1..n-1, each hearing its predecessor: 0 -> 1 -> 2 ..."""
+    agents = tuple(AgentConfig(i, VESSEL if i % 2 == 0 else ROBOT, (2.0 * i, -1.0 * i, 0.1 * i), PAPER)
+                   for i in range(n))
+    edges = tuple(EdgeConfig(i - 1, i, 1.0, Offset.from_strings("-2", "1")) for i in range(1, n))
+    return WorldConfig(agents, edges, LeaderConfig("vehicle"), tuple(faults), **kwargs)
+
+
+def _commands(world):
+    t = world.t
+    return {i: (0.5 + 0.1 * math.sin(t + i), 0.02 * math.cos(3 * t)) for i in world.agent_ids}
+
+
+def _run(config, steps):
+    world = World(config)
+    trace = []
+    for _ in range(steps):
+        trace.append((world.measure(), world.ground_truth()))
+        world.step(_commands(world))
+    return trace, world
+
+
+def test_two_identical_runs_are_bit_identical():
+    faults = [FaultConfig("loss", 0, 1, 0.0, -1.0, 0.4), FaultConfig("delay", 1, 2, 0.05, 0.3, 0.02)]
+    first, _ = _run(_chain(faults, seed=7), 60)
+    second, _ = _run(_chain(faults, seed=7), 60)
+    assert first == second
+    assert any((0, 1) not in m.links for m, _ in first) and any((0, 1) in m.links for m, _ in first)
+
+
+def test_time_is_step_count_times_period():
+    world = World(_chain(n=2, control_period_s=0.01, max_substep_s=0.01))
+    for _ in range(1000):
+        world.step({})
+    assert world.t == 10.0
+
+
+def test_relative_pose_and_motion_by_hand():
+    agents = (AgentConfig(0, VESSEL, (1.0, 5.0, -3.0), ("0.3", "0", "-0.2")),
+              AgentConfig(1, VESSEL, (1.0, 2.0, math.pi / 2)))
+    world = World(WorldConfig(agents, (EdgeConfig(0, 1, 1.0, ZERO),)))
+    sample = world.measure().links[(0, 1)]
+    # p_0 - p_1 = (0, 3) seen from a body frame turned by pi/2: straight ahead.
+    assert (sample.source, sample.target, sample.t) == (0, 1, 0.0)
+    assert sample.dx == pytest.approx(3.0) and sample.dy == pytest.approx(0.0, abs=1e-15)
+    assert sample.dtheta == pytest.approx(-3.0 - math.pi / 2 + 2 * math.pi)
+    motion = sample.motion
+    assert (motion.id, motion.heading, motion.v_x, motion.v_y, motion.omega) == (0, -3.0, 0.0, 0.0, 0.0)
+    # At rest with no command only the disturbance accelerates: dv = delta.
+    assert (motion.dv_x, motion.dv_y, motion.domega) == pytest.approx((0.3, 0.0, -0.2))
+    assert world.measure().own[0] == motion and world.measure().gnss == (1.0, 5.0)
+
+
+def test_relative_pose_after_motion_matches_the_states():
+    world = World(_chain(n=3))
+    for _ in range(20):
+        world.step(_commands(world))
+    m = world.measure()
+    x1, y1, th1, *_ = world.state(1)
+    x2, y2, th2, *_ = world.state(2)
+    s = m.links[(1, 2)]
+    assert s.dx * math.cos(th2) - s.dy * math.sin(th2) == pytest.approx(x1 - x2)
+    assert s.dx * math.sin(th2) + s.dy * math.cos(th2) == pytest.approx(y1 - y2)
+    assert -math.pi < s.dtheta <= math.pi and math.cos(s.dtheta) == pytest.approx(math.cos(th1 - th2))
+
+
+def test_measured_acceleration_is_the_plant_derivative_with_the_held_command():
+    world = World(_chain(n=2))
+    world.step({0: (1.0, 0.2), 1: (0.03, -0.01)})
+    world.step({})
+    own = world.measure().own[1]
+    deriv = ROBOT.plant_derivative(world.state(1), (0.03, -0.01),
+                                   (0.25 * math.sin(0.02) + 0.5 * math.sin(0.4), 0.0,
+                                    0.4 * math.sin(0.02) + 0.5 * math.sin(0.2)))
+    assert (own.t, own.dv_x, own.dv_y, own.domega) == pytest.approx((0.02, *deriv[3:]), rel=1e-12)
+
+
+def test_a_broken_edge_delivers_nothing_and_nothing_else_changes():
+    fault = FaultConfig("break", 1, 2, 0.05, -1.0)
+    broken, _ = _run(_chain([fault], n=4), 20)
+    intact, _ = _run(_chain(n=4), 20)
+    for (m_b, truth_b), (m_i, truth_i) in zip(broken, intact):
+        assert ((1, 2) in m_b.links) == (m_b.t < 0.05)
+        assert m_b.links_up[2] == (() if m_b.t >= 0.05 else (1,))
+        for edge in ((0, 1), (2, 3)):
+            assert m_b.links[edge] == m_i.links[edge]
+        assert m_b.own == m_i.own
+        # Agent 2 has no other edge, so its nominal weight stays in use.
+        assert truth_b == truth_i
+
+
+def test_break_with_an_end_heals():
+    trace, _ = _run(_chain([FaultConfig("break", 0, 1, 0.02, 0.05)], n=2), 8)
+    assert [(0, 1) in m.links for m, _ in trace] == [True, True, False, False, False, True, True, True]
+
+
+def test_loss_rate_and_seed():
+    def pattern(seed, steps=4000):
+        world = World(_chain([FaultConfig("loss", 0, 1, 0.0, -1.0, 0.3)], n=3, seed=seed,
+                             max_substep_s=0.01))
+        delivered = []
+        for _ in range(steps):
+            m = world.measure()
+            delivered.append((0, 1) in m.links)
+            assert (1, 2) in m.links
+            world.step({})
+        return delivered
+
+    first = pattern(3)
+    assert 1.0 - sum(first) / len(first) == pytest.approx(0.3, abs=0.03)
+    assert pattern(3, 500) == first[:500]
+    assert pattern(4, 500) != first[:500]
+
+
+def test_delay_delivers_the_old_sample_with_its_stamp():
+    fault = FaultConfig("delay", 0, 1, 0.05, 0.1, 0.03)
+    delayed, _ = _run(_chain([fault], n=2), 14)
+    fresh, _ = _run(_chain(n=2), 14)
+    taken = {m.t: m.links[(0, 1)] for m, _ in fresh}
+    for m, _ in delayed:
+        stamp = round(m.t - 0.03, 9) if 0.05 <= m.t < 0.1 else m.t
+        expected = next(s for t, s in taken.items() if abs(t - stamp) < 1e-9)
+        assert m.links[(0, 1)] == expected
+    assert any(m.links[(0, 1)].t < m.t for m, _ in delayed)
+
+
+def test_delay_longer_than_the_run_so_far_delivers_nothing():
+    trace, _ = _run(_chain([FaultConfig("delay", 0, 1, 0.0, -1.0, 0.03)], n=2), 5)
+    assert [(0, 1) in m.links for m, _ in trace] == [False, False, False, True, True]
+    assert trace[3][0].links[(0, 1)].t == 0.0
+
+
+def test_bad_commands_are_rejected_counted_and_the_last_valid_one_held():
+    agents = (AgentConfig(0, VESSEL, (0.0, 0.0, 0.0), PAPER, actuator_min=(-5.0, -1.0), actuator_max=(5.0, 1.0)),)
+    world = World(WorldConfig(agents, ()))
+    twin = World(WorldConfig(agents, ()))
+    assert world.step({0: (2.0, 0.5)}) == [] and twin.step({0: (2.0, 0.5)}) == []
+    events = []
+    for bad in ((math.nan, 0.0), (1.0, math.inf), (6.0, 0.0), (0.0, -1.5), (1.0,)):
+        events += world.step({0: bad})
+        twin.step({0: (2.0, 0.5)})
+    assert world.rejected[0] == 5
+    assert [e.reason for e in events] == [
+        "not finite: F = nan, T = 0.0", "not finite: F = 1.0, T = inf", "F = 6 above its maximum 5",
+        "T = -1.5 below its minimum -1", "expected 2 actuator values (F, T), got 1"]
+    assert events[2] == CommandRejected(0, 0.03, (6.0, 0.0), "F = 6 above its maximum 5")
+    assert world.state(0) == twin.state(0)
+    assert world.ground_truth()[0].actuators == (2.0, 0.5)
+    world.step({0: (5.0, -1.0)})  # the limits themselves are allowed
+    assert world.ground_truth()[0].actuators == (5.0, -1.0) and world.rejected[0] == 5
+
+
+def test_a_command_for_an_unknown_agent_is_an_error():
+    with pytest.raises(WorldError, match="agent 9 has no plant"):
+        World(_chain(n=2)).step({9: (0.0, 0.0)})
+
+
+def test_divergence_by_speed_has_the_exact_message():
+    world = World(_chain(n=2, max_speed_mps=0.3))
+    speeds = []
+    with pytest.raises(Divergence) as caught:
+        while True:
+            speeds.append(math.hypot(*world.state(1)[3:5]))
+            world.step({0: (0.0, 0.0), 1: (0.5, 0.0)})
+    assert re.fullmatch(r"diverged: agent 1 at t = \d+\.\d{3} s", str(caught.value))
+    assert str(caught.value) == f"diverged: agent 1 at t = {world.t:.3f} s"
+    assert max(speeds) <= 0.3 < math.hypot(*world.state(1)[3:5])
+    truth = world.ground_truth()[1]
+    assert math.hypot(truth.v_x, truth.v_y) > 0.3
+    with pytest.raises(Divergence, match="^diverged: agent 1 at t = "):
+        world.step({})
+
+
+def test_divergence_by_non_finite_state():
+    @dataclasses.dataclass(frozen=True)
+    class Exploding(VesselDiagonal):
+        def plant_derivative(self, state, actuators, disturbance):
+            return (math.nan,) * 6 if actuators[0] > 1.0 else super().plant_derivative(state, actuators, disturbance)
+
+    exploding = Exploding(**VESSEL.parameters())
+    agents = (AgentConfig(0, VESSEL, (0.0, 0.0, 0.0)), AgentConfig(2, exploding, (1.0, 1.0, 0.0)))
+    world = World(WorldConfig(agents, (EdgeConfig(0, 2, 1.0, ZERO),)))
+    world.step({2: (0.5, 0.0)})
+    with pytest.raises(Divergence, match=r"^diverged: agent 2 at t = 0\.020 s$"):
+        world.step({2: (2.0, 0.0)})
+    assert math.isnan(world.ground_truth()[1].x)
+
+
+def test_virtual_leader_is_exactly_on_its_path():
+    path = sine_path()
+    agents = (AgentConfig(1, ROBOT, (-9.795, -8.491, 0.0), PAPER),)
+    edge = EdgeConfig(0, 1, 1.0, Offset.from_strings("t/12 - 10", "t/12 - 10"))
+    world = World(WorldConfig(agents, (edge,), LeaderConfig("virtual", path)))
+    for _ in range(30):
+        world.step({1: (0.01, 0.0)})
+        leader = world.ground_truth()[0]
+        ref = reference_motion(path, world.t)
+        assert (leader.id, leader.vehicle_type, leader.actuators) == (0, "virtual", ())
+        assert (leader.x, leader.y, leader.theta, leader.v_x, leader.omega) == (ref.x, ref.y, ref.heading, ref.v_x,
+                                                                                ref.omega)
+        assert (leader.x, leader.y) == path.position(world.t)
+        assert leader.formation_error == (0.0, 0.0, 0.0)
+    m = world.measure()
+    assert 0 not in m.own and m.gnss is None
+    assert m.links[(0, 1)].motion.heading == ref.heading and m.links[(0, 1)].motion.omega == ref.omega
+
+
+def test_formation_error_eq5_by_hand():
+    agents = (AgentConfig(0, VESSEL, (0.0, 0.0, 0.0)), AgentConfig(1, VESSEL, (4.0, 1.0, 0.0)),
+              AgentConfig(2, VESSEL, (-2.0, 3.0, 0.0)), AgentConfig(3, ROBOT, (1.0, 1.0, 0.4)))
+    edges = (EdgeConfig(0, 1, 1.0, Offset.from_strings("3", "1")),
+             EdgeConfig(0, 2, 1.0, Offset.from_strings("-2", "2")),
+             EdgeConfig(1, 3, 0.25, Offset.from_strings("t - 2", "2*t")),
+             EdgeConfig(2, 3, 0.75, Offset.from_strings("t + 3", "2*t - 1")))
+    world = World(WorldConfig(agents, edges, faults=(FaultConfig("break", 2, 3, 0.01, -1.0),)))
+    truth = world.ground_truth()
+    assert [v.id for v in truth] == [0, 1, 2, 3] and truth[0].formation_error == (0.0, 0.0, 0.0)
+    assert truth[1].formation_error[:2] == pytest.approx((4.0 - 3.0, 1.0 - 1.0))
+    assert truth[2].formation_error[:2] == pytest.approx((0.0, 1.0))
+    # qbar_3 = 0.25 ((4, 1) + (-2, 0)) + 0.75 ((-2, 3) + (3, -1)) = (1.25, 1.75); desired velocity (1, 2).
+    assert truth[3].formation_error == pytest.approx((1.0 - 1.25, 1.0 - 1.75, 0.4 - math.atan2(2.0, 1.0)))
+    assert world.weights_in_force(3) == {1: 0.25, 2: 0.75}
+    world.step({})
+    # Edge 2->3 broken: the remaining weight renormalises to 1.
+    assert world.weights_in_force(3) == {1: 1.0}
+    x1, y1, *_ = world.state(1)
+    x3, y3, *_ = world.state(3)
+    error = world.ground_truth()[3].formation_error
+    assert error[:2] == pytest.approx((x3 - (x1 + 0.01 - 2.0), y3 - (y1 + 0.02)))
+
+
+def test_plants_follow_the_plant_integrator():
+    world = World(_chain(n=2))
+    world.step({0: (1.0, 0.1), 1: (0.02, 0.01)})
+
+    def disturbance(t):
+        return (0.25 * math.sin(t) + 0.5 * math.sin(20 * t), 0.0, 0.4 * math.sin(t) + 0.5 * math.sin(10 * t))
+
+    expected = integrate(ROBOT, (2.0, -1.0, 0.1, 0.0, 0.0, 0.0), (0.02, 0.01), 0.0, 0.01, disturbance)
+    assert world.state(1) == pytest.approx(expected, rel=1e-12, abs=1e-15)
+
+
+def test_measure_is_taken_once_per_instant():
+    world = World(_chain([FaultConfig("loss", 0, 1, 0.0, -1.0, 0.5)], n=2, seed=1))
+    assert world.measure() is world.measure()
+    reference = World(_chain([FaultConfig("loss", 0, 1, 0.0, -1.0, 0.5)], n=2, seed=1))
+    for _ in range(30):  # the reference never calls measure(); step() samples for it
+        world.measure()
+        world.step({})
+        reference.step({})
+    assert world.measure() == reference.measure()
+
+
+@pytest.mark.parametrize("change, message", [
+    (dict(leader=LeaderConfig("virtual", None)), "a virtual leader has no plant"),
+    (dict(faults=(FaultConfig("break", 2, 1),)), r"fault break on 2->1: no such edge"),
+    (dict(faults=(FaultConfig("loss", 0, 1, value=1.5),)), r"loss probability must be in \[0, 1\], got 1.5"),
+    (dict(faults=(FaultConfig("delay", 0, 1, value=-0.1),)), "delay must be non-negative"),
+    (dict(control_period_s=0.0), "control_period_s must be positive"),
+    (dict(edges=(EdgeConfig(1, 0, 1.0, ZERO),)), "the leader receives from nobody"),
+    (dict(edges=(EdgeConfig(0, 1, -1.0, ZERO),)), "weight must be positive"),
+    (dict(edges=(EdgeConfig(0, 5, 1.0, ZERO),)), "edge 0->5: unknown agent"),
+])
+def test_inconsistent_configs(change, message):
+    with pytest.raises(WorldConfigError, match=message):
+        World(dataclasses.replace(_chain(n=2), **change))
+
+
+def test_virtual_leader_needs_a_path_and_no_plant():
+    follower = (AgentConfig(1, ROBOT, (0.0, 0.0, 0.0)),)
+    with pytest.raises(WorldConfigError, match="a virtual leader needs a path"):
+        World(WorldConfig(follower, (), LeaderConfig("virtual")))
+    with pytest.raises(WorldConfigError, match="a vehicle leader needs agent 0"):
+        World(WorldConfig(follower, (), LeaderConfig("vehicle", line_path(1.0))))
+
+
+def test_bad_disturbance_expression_names_the_agent():
+    agents = (AgentConfig(0, VESSEL, (0.0, 0.0, 0.0), ("sin(t)", "__import__('os')", "0")),)
+    with pytest.raises(WorldConfigError, match=r"^agent 0: disturbance: expression"):
+        World(WorldConfig(agents, ()))
