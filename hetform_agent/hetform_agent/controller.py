@@ -1,0 +1,308 @@
+"""FormationController: one control step of agent i, composed from the pure pieces.
+
+Order of a step at sample t_k (own motion and the neighbours' samples):
+link bookkeeping -> fusion, Eq. (6) -> feasible heading over [t_k-1, t_k], ODE (7) ->
+u2, Eq. (21), and tau2, Eq. (13) -> Psi, Eq. (15) (with the nominal vdot_y = f_y + a_y tau2) ->
+s, Eq. (22), and u1 (Remark 3, or Eq. (25) with the Remark 3 branch when |omega| < omega_min)
+-> tau1, Eq. (12) -> physical inputs -> optional actuator limits.
+
+Modes (FormationStatus.mode): NOMINAL; HYBRID when law (25)'s Remark 3 branch is active;
+DEGRADED when a configured neighbour is not in use (dropped after its link timeout, or never
+heard) and the weights are renormalised; HOLD with no neighbour at all. DEGRADED outranks
+HYBRID. In HOLD the vehicle is brought to rest by
+tau1 = -f_x - k1 sat(v_x), tau2 = (-f_omega - k2 sat(omega)) / a_omega, i.e. v_x' = -k1 sat(v_x)
+and omega' = -k2 sat(omega) up to the disturbance (sway then decays through the vessel's damping
+or the robot's constraint v_y = d omega; this is no hover controller for a PVTOL). The formation
+error, z and s are unknown there and reported as NaN; the feasible heading restarts, as on the
+first step, when a neighbour returns.
+
+The leader runs the same controller with one neighbour, id 0, weight 1 and zero offset, whose
+sample :func:`leader_sample` builds from its reference path (design-notes section 1).
+"""
+from __future__ import annotations
+
+import enum
+import math
+import numbers as numbers_abc
+from dataclasses import dataclass, fields
+from typing import Mapping, Protocol
+
+from . import paths
+from .error_transform import error_z, psi
+from .feasible_heading import OMEGABAR_MAX_RAD_S, VBAR_X_FLOOR_MPS, FeasibleHeading, HeadingState
+from .feedback_transformation import tau1_surge, tau2_yaw
+from .filters import FilteredDerivative
+from .laws import sat, sliding_variable, u1_remark3, u1_sliding, u2_angular
+from .neighbours import FusionTerm, LinkBook, NeighbourSample, OwnMotion, fuse
+from .paths import wrap_angle
+from .vehicles import Vehicle
+
+Vec2 = tuple[float, float]
+REFERENCE_ID = 0
+"""Neighbour id of the leader's virtual reference point."""
+LINEAR_LAWS = ("remark3", "paper")
+
+
+class Mode(enum.IntEnum):
+    """FormationStatus.mode constants."""
+
+    NOMINAL = 0
+    HYBRID = 1
+    DEGRADED = 2
+    HOLD = 3
+
+
+class ControllerConfigError(ValueError):
+    """A controller configuration that cannot work (bad gains, limits or neighbours)."""
+
+
+class ControllerInputError(ValueError):
+    """An own-motion sample that is non-finite or older than the previous step."""
+
+
+class OffsetLike(Protocol):
+    """An offset d_ij(t) in the world frame (``hetform_agent.offsets.Offset``)."""
+
+    def evaluate(self, t: float) -> tuple[Vec2, Vec2, Vec2]:
+        """(d, d', d'') at time t, each an (x, y) pair."""
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Gains, law, limits and neighbours of one agent.
+
+    neighbours: j -> (w_ij > 0, d_ij); weights are renormalised over the neighbours in use.
+    lambda_: lambda1 = lambda2 = lambda3 < 0 of Eq. (8). k1, k2, c: gains of Eqs. (21), (22),
+    (25) / Remark 3. phi: width of the tanh boundary layer replacing sign().
+    linear_law: 'remark3' (u1 = -k1 sat(z1) at all times, the default, design-notes section 5)
+    or 'paper' (Eq. (25), with the Remark 3 branch when |omega| < omega_min [rad/s]).
+    control_period_s: nominal period; the filtered derivatives use derivative_tau_s
+    (default: one period). link_timeout_s: hold time of a silent neighbour.
+    actuator_min/max: physical input limits (Vehicle.actuator_names order), None = none.
+    max_substep_s: RK4 substep of the heading ODE. vbar_x_floor_mps, omegabar_max_rad_s:
+    guards of the first-order heading ODE.
+    """
+
+    neighbours: Mapping[int, tuple[float, OffsetLike]]
+    lambda_: float = -1.0
+    k1: float = 3.0
+    k2: float = 3.0
+    c: float = 3.0
+    phi: float = 0.05
+    linear_law: str = "remark3"
+    omega_min: float = 0.1
+    control_period_s: float = 0.01
+    link_timeout_s: float = 0.03
+    actuator_min: tuple[float, float] | None = None
+    actuator_max: tuple[float, float] | None = None
+    max_substep_s: float = 1e-3
+    derivative_tau_s: float | None = None
+    vbar_x_floor_mps: float = VBAR_X_FLOOR_MPS
+    omegabar_max_rad_s: float = OMEGABAR_MAX_RAD_S
+
+    def __post_init__(self) -> None:
+        if not self.neighbours:
+            raise ControllerConfigError("a controller needs at least one neighbour")
+        for j, (weight, offset) in self.neighbours.items():
+            if not (math.isfinite(weight) and weight > 0.0):
+                raise ControllerConfigError(f"weight of neighbour {j} must be > 0, got {weight!r}")
+            if not callable(getattr(offset, "evaluate", None)):
+                raise ControllerConfigError(f"offset of neighbour {j} has no evaluate(t)")
+        numbers = {f.name: getattr(self, f.name) for f in fields(self)
+                   if f.name not in ("neighbours", "linear_law", "actuator_min", "actuator_max",
+                                     "derivative_tau_s")}
+        for name, value in numbers.items():
+            if isinstance(value, bool) or not isinstance(value, numbers_abc.Real) or not math.isfinite(value):
+                raise ControllerConfigError(f"{name} must be a finite number, got {value!r}")
+        if not self.lambda_ < 0.0:
+            raise ControllerConfigError(f"lambda_ must be < 0, got {self.lambda_!r}")
+        for name in ("k1", "k2", "c", "phi", "control_period_s", "max_substep_s", "vbar_x_floor_mps",
+                     "omegabar_max_rad_s"):
+            if not numbers[name] > 0.0:
+                raise ControllerConfigError(f"{name} must be > 0, got {numbers[name]!r}")
+        if self.omega_min < 0.0 or self.link_timeout_s < 0.0:
+            raise ControllerConfigError("omega_min and link_timeout_s must be >= 0")
+        if self.derivative_tau_s is not None and not (math.isfinite(self.derivative_tau_s)
+                                                      and self.derivative_tau_s >= 0.0):
+            raise ControllerConfigError(f"derivative_tau_s must be >= 0, got {self.derivative_tau_s!r}")
+        if self.linear_law not in LINEAR_LAWS:
+            raise ControllerConfigError(f"linear_law must be one of {', '.join(LINEAR_LAWS)}, got {self.linear_law!r}")
+        for name in ("actuator_min", "actuator_max"):
+            limit = getattr(self, name)
+            if limit is not None and (len(limit) != 2 or not all(math.isfinite(v) for v in limit)):
+                raise ControllerConfigError(f"{name} must be two finite numbers, got {limit!r}")
+        if (self.actuator_min is not None and self.actuator_max is not None
+                and any(lo > hi for lo, hi in zip(self.actuator_min, self.actuator_max))):
+            raise ControllerConfigError(f"actuator_min {self.actuator_min} exceeds actuator_max {self.actuator_max}")
+
+    @property
+    def filter_tau_s(self) -> float:
+        """Time constant of the filtered derivatives [s]."""
+        return self.control_period_s if self.derivative_tau_s is None else self.derivative_tau_s
+
+
+@dataclass(frozen=True)
+class ControlOutput:
+    """One step's command and status (ControlInput and FormationStatus).
+
+    tau1, tau2: generic inputs of model (1) actually commanded (after actuator limits);
+    actuators: the same in physical inputs; formation_error: q_i - qbar_i in the world frame
+    (x, y [m], wrapped theta - thetabar [rad]); z: Eq. (8); s: Eq. (22); mode: :class:`Mode`;
+    neighbors_used / weights_used: the fusion's neighbours and renormalised weights;
+    saturated: a limit clipped the command; rejected: samples rejected this step;
+    thetabar, omegabar: the feasible trajectory (NaN in HOLD).
+    """
+
+    tau1: float
+    tau2: float
+    actuators: tuple[float, float]
+    formation_error: tuple[float, float, float]
+    z: tuple[float, float, float]
+    s: float
+    mode: Mode
+    neighbors_used: tuple[int, ...]
+    weights_used: tuple[float, ...]
+    saturated: bool
+    rejected: int
+    thetabar: float
+    omegabar: float
+
+
+_NAN3 = (math.nan, math.nan, math.nan)
+
+
+class FormationController:
+    """The formation controller of agent i: Eqs. (6)-(8), (12)-(15), (21)-(22), (25) / Remark 3."""
+
+    def __init__(self, vehicle: Vehicle, config: ControllerConfig) -> None:
+        """:param vehicle: the own vehicle model (form (1) terms and the input map).
+        :param config: gains, law, limits and neighbours.
+        """
+        self.vehicle = vehicle
+        self.config = config
+        self._offsets = {int(j): (float(w), offset) for j, (w, offset) in config.neighbours.items()}
+        self._links = LinkBook(self._offsets, config.link_timeout_s)
+        self._heading = FeasibleHeading(vehicle, config.max_substep_s, config.filter_tau_s,
+                                        config.vbar_x_floor_mps, config.omegabar_max_rad_s)
+        self._psi_rate = FilteredDerivative(config.filter_tau_s)
+        self._heading_live = False
+        self._t: float | None = None
+
+    @property
+    def rejected_total(self) -> dict[int, int]:
+        """Neighbour samples rejected so far, by id."""
+        return self._links.rejected_total
+
+    @property
+    def heading(self) -> HeadingState | None:
+        """The feasible trajectory of the last step (None before the first or in HOLD)."""
+        return self._heading.state if self._heading_live else None
+
+    def step(self, own: OwnMotion, samples: Mapping[int, NeighbourSample]) -> ControlOutput:
+        """Compute the command for the sample time ``own.t``.
+
+        :param own: the own motion at t_k.
+        :param samples: neighbour samples received since the last step, by id.
+        :returns: the command and the status.
+        :raises ControllerInputError: a non-finite own motion or a time before the last step.
+        """
+        if not all(math.isfinite(getattr(own, f.name)) for f in fields(own)):
+            raise ControllerInputError(f"own motion at t = {own.t!r} is not finite")
+        if self._t is not None and own.t < self._t:
+            raise ControllerInputError(f"own motion went back in time: {own.t!r} < {self._t!r}")
+        h = 0.0 if self._t is None else own.t - self._t
+        self._t = own.t
+        links = self._links.update(own, samples)
+        vehicle, cfg = self.vehicle, self.config
+        f_x, f_y, f_omega = vehicle.generic_terms(own.v_x, own.v_y, own.omega, own.heading)
+        if not links.samples:
+            self._heading_live = False
+            tau1 = -f_x - cfg.k1 * sat(own.v_x, cfg.phi)
+            tau2 = (-f_omega - cfg.k2 * sat(own.omega, cfg.phi)) / vehicle.a_omega
+            return self._output(tau1, tau2, _NAN3, _NAN3, math.nan, Mode.HOLD, (), (), links.rejected,
+                                math.nan, math.nan)
+
+        terms = []
+        for j, sample in links.samples.items():
+            weight, offset = self._offsets[j]
+            d, d_dot, d_ddot = offset.evaluate(own.t)
+            terms.append(FusionTerm(weight, sample, d, d_dot, d_ddot))
+        fusion = fuse(own.heading, terms)
+        if not self._heading_live:
+            heading = self._heading.initialise(fusion.pbar_dot, fusion.pbar_ddot, own.heading)
+            self._psi_rate = FilteredDerivative(cfg.filter_tau_s)
+            self._heading_live = True
+        else:
+            if links.changed:
+                self._heading.reset_derivative()
+                self._psi_rate.reset()
+            heading = self._heading.advance(h, fusion.pbar_dot, fusion.pbar_ddot)
+
+        lam = cfg.lambda_
+        z1, z2, z3 = error_z(own.v_x, own.v_y, own.omega, own.heading, fusion.e_b, heading, lam)
+        u2 = u2_angular(z3, cfg.k2, cfg.phi)
+        tau2 = tau2_yaw(f_omega, vehicle.a_omega, own.omega, heading, lam, u2)
+        psi_value = psi(own.v_x, own.v_y, own.omega, own.heading, f_y + vehicle.a_y * tau2, heading, lam)
+        s = sliding_variable(z1, z2, own.omega, psi_value, cfg.c)
+        hybrid = False
+        if cfg.linear_law == "paper":
+            # s(z1, z2, t) = -omega(t) z1 + Psi(t) + c z2: its explicit time derivative at fixed z
+            # is -omega' z1 + Psi', with omega' measured and Psi' a filtered numerical derivative.
+            psi_dot = self._psi_rate.update(psi_value, h)
+            if abs(own.omega) >= cfg.omega_min:
+                u1 = u1_sliding(z1, z2, own.omega, psi_value, s, -own.domega * z1 + psi_dot,
+                                cfg.k1, cfg.c, cfg.phi)
+            else:
+                hybrid = True
+                u1 = u1_remark3(z1, cfg.k1, cfg.phi)
+        else:
+            u1 = u1_remark3(z1, cfg.k1, cfg.phi)
+        tau1 = tau1_surge(f_x, own.v_x, own.v_y, own.omega, own.heading, heading, lam, u1)
+
+        if len(fusion.neighbours) < len(self._offsets):
+            mode = Mode.DEGRADED
+        else:
+            mode = Mode.HYBRID if hybrid else Mode.NOMINAL
+        c, s_h = math.cos(own.heading), math.sin(own.heading)
+        e_x, e_y = fusion.e_b
+        formation_error = (c * e_x - s_h * e_y, s_h * e_x + c * e_y, wrap_angle(own.heading - heading.thetabar))
+        return self._output(tau1, tau2, formation_error, (z1, z2, z3), s, mode, fusion.neighbours,
+                            fusion.weights, links.rejected, heading.thetabar, heading.omegabar)
+
+    def _output(self, tau1: float, tau2: float, formation_error: tuple[float, float, float],
+                z: tuple[float, float, float], s: float, mode: Mode, neighbours: tuple[int, ...],
+                weights: tuple[float, ...], rejected: int, thetabar: float, omegabar: float) -> ControlOutput:
+        """Map (tau1, tau2) to physical inputs, apply the actuator limits and pack the output."""
+        u_a, u_b = self.vehicle.to_physical(tau1, tau2)
+        lo, hi = self.config.actuator_min, self.config.actuator_max
+        clipped_a, clipped_b = u_a, u_b
+        if lo is not None:
+            clipped_a, clipped_b = max(clipped_a, lo[0]), max(clipped_b, lo[1])
+        if hi is not None:
+            clipped_a, clipped_b = min(clipped_a, hi[0]), min(clipped_b, hi[1])
+        saturated = (clipped_a, clipped_b) != (u_a, u_b)
+        if saturated:
+            tau1, tau2 = self.vehicle.to_generic(clipped_a, clipped_b)
+        return ControlOutput(tau1, tau2, (clipped_a, clipped_b), formation_error, z, s, mode, neighbours,
+                             weights, saturated, rejected, thetabar, omegabar)
+
+
+def leader_sample(path: paths.Path, t: float, own_heading: float, gnss_xy: Vec2) -> NeighbourSample:
+    """The leader's one neighbour, id 0: the virtual reference point of its path.
+
+    :param path: the leader's reference path.
+    :param t: sample time [s].
+    :param own_heading: the leader's own heading [rad].
+    :param gnss_xy: the leader's world position from GNSS [m].
+    :returns: :func:`paths.reference_sample` as a neighbour sample seen from the leader.
+    """
+    ref = paths.reference_sample(path, t, own_heading, gnss_xy)
+    m = ref.motion
+    return NeighbourSample(REFERENCE_ID, t, ref.dx, ref.dy, ref.dtheta, m.heading, m.v_x, m.v_y, m.omega,
+                           m.dv_x, m.dv_y, m.domega)
+
+
+__all__ = [
+    "ControlOutput", "ControllerConfig", "ControllerConfigError", "ControllerInputError", "FormationController",
+    "LINEAR_LAWS", "Mode", "NeighbourSample", "OwnMotion", "REFERENCE_ID", "leader_sample",
+]

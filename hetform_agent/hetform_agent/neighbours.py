@@ -1,0 +1,262 @@
+"""Neighbour fusion, Eq. (6), and the link bookkeeping around it (design-notes section 3).
+
+Agent i never knows a world position. From its ranging of neighbour j (j's pose in i's body
+frame), j's broadcast body motion and the offsets d_ij(t) it forms, in the world frame,
+
+    pbar - p_i   = sum_j w_j (R(theta_i) rel_j + d_ij)                  (Eq. (6) minus p_i)
+    pbar'        = sum_j w_j (R(theta_j) v_j + d_ij')
+    pbar''       = sum_j w_j (R(theta_j) (v_j' + omega_j x v_j) + d_ij'')
+
+and the position error in its own body frame e_b = R(theta_i)^T (p_i - pbar). The weights are
+renormalised over the neighbours in use, so they sum to 1 after a link is lost.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Iterable, Mapping, Sequence
+
+from .paths import wrap_angle
+
+Vec2 = tuple[float, float]
+
+_STAMP_TOLERANCE_S = 1e-9
+"""Slack on the timeout comparison so a gap of exactly link_timeout_s survives float rounding."""
+
+
+@dataclass(frozen=True)
+class OwnMotion:
+    """Agent i's onboard motion sensing at time t (the BodyMotion message).
+
+    heading is theta_i in the world frame; v_x, v_y, omega are body velocities and dv_x, dv_y,
+    domega their time derivatives.
+    """
+
+    t: float
+    heading: float
+    v_x: float
+    v_y: float
+    omega: float
+    dv_x: float = 0.0
+    dv_y: float = 0.0
+    domega: float = 0.0
+
+
+@dataclass(frozen=True)
+class NeighbourSample:
+    """What agent i knows of neighbour j at time t.
+
+    dx, dy, dtheta: j's pose relative to i, expressed in i's body frame (the RelativePose
+    message). heading .. domega: j's broadcast BodyMotion (world heading, body-frame velocities
+    of j and their time derivatives).
+    """
+
+    id: int
+    t: float
+    dx: float
+    dy: float
+    dtheta: float
+    heading: float
+    v_x: float
+    v_y: float
+    omega: float
+    dv_x: float = 0.0
+    dv_y: float = 0.0
+    domega: float = 0.0
+
+    def is_finite(self) -> bool:
+        """True when every numeric field is finite."""
+        return all(math.isfinite(getattr(self, f.name)) for f in fields(self) if f.name != "id")
+
+
+@dataclass(frozen=True)
+class FusionTerm:
+    """One neighbour's contribution to Eq. (6): its weight, measurement and offset d_ij(t).
+
+    d, d_dot, d_ddot are the offset and its derivatives in the world frame.
+    """
+
+    weight: float
+    sample: NeighbourSample
+    d: Vec2
+    d_dot: Vec2
+    d_ddot: Vec2
+
+
+@dataclass(frozen=True)
+class Fusion:
+    """The fused desired motion of Eq. (6) and its derivatives as agent i sees it.
+
+    e_b: R(theta_i)^T (p_i - pbar), the position error in i's body frame [m].
+    pbar_dot, pbar_ddot: world-frame derivatives of pbar [m/s, m/s^2].
+    neighbours, weights: the neighbours used and their renormalised weights (sum 1).
+    """
+
+    e_b: Vec2
+    pbar_dot: Vec2
+    pbar_ddot: Vec2
+    neighbours: tuple[int, ...]
+    weights: tuple[float, ...]
+
+
+class FusionError(ValueError):
+    """Fusion asked for with no neighbour or weights that do not sum to a positive number."""
+
+
+class LinkTimeoutError(ValueError):
+    """A link timeout that is negative or not finite."""
+
+
+def neighbour_world_motion(sample: NeighbourSample) -> tuple[Vec2, Vec2]:
+    """World velocity and acceleration of neighbour j from its broadcast body motion.
+
+    pdot_j = R(theta_j) (v_x, v_y);  pddot_j = R(theta_j) (dv_x - omega v_y, dv_y + omega v_x),
+    the derivative of R(theta_j) v_j with theta_j' = omega_j.
+
+    :param sample: j's sample (its heading and body motion are used).
+    :returns: (pdot_j, pddot_j) in the world frame.
+    """
+    c, s = math.cos(sample.heading), math.sin(sample.heading)
+    a_x = sample.dv_x - sample.omega * sample.v_y
+    a_y = sample.dv_y + sample.omega * sample.v_x
+    return ((c * sample.v_x - s * sample.v_y, s * sample.v_x + c * sample.v_y),
+            (c * a_x - s * a_y, s * a_x + c * a_y))
+
+
+def fuse(own_heading: float, terms: Sequence[FusionTerm]) -> Fusion:
+    """Desired position of Eq. (6) relative to agent i, and its world derivatives.
+
+    e_b = R(theta_i)^T (p_i - pbar) = -sum_j w_j (rel_j + R(theta_i)^T d_ij);
+    pbar' = sum_j w_j (pdot_j + d_ij'); pbar'' = sum_j w_j (pddot_j + d_ij''),
+    with the weights renormalised to sum 1 over ``terms``.
+
+    :param own_heading: theta_i, world frame [rad].
+    :param terms: the neighbours in use with their weights and offsets.
+    :returns: the fused desired motion.
+    :raises FusionError: with no terms or a non-positive weight sum.
+    """
+    total = sum(term.weight for term in terms)
+    if not terms or not total > 0.0:
+        raise FusionError("fusion needs at least one neighbour with positive weight")
+    c, s = math.cos(own_heading), math.sin(own_heading)
+    e_x = e_y = v_x = v_y = a_x = a_y = 0.0
+    weights = []
+    for term in terms:
+        w = term.weight / total
+        weights.append(w)
+        d_x, d_y = term.d
+        e_x -= w * (term.sample.dx + c * d_x + s * d_y)
+        e_y -= w * (term.sample.dy - s * d_x + c * d_y)
+        pdot, pddot = neighbour_world_motion(term.sample)
+        v_x += w * (pdot[0] + term.d_dot[0])
+        v_y += w * (pdot[1] + term.d_dot[1])
+        a_x += w * (pddot[0] + term.d_ddot[0])
+        a_y += w * (pddot[1] + term.d_ddot[1])
+    return Fusion((e_x, e_y), (v_x, v_y), (a_x, a_y),
+                  tuple(term.sample.id for term in terms), tuple(weights))
+
+
+def extrapolate(sample: NeighbourSample, own: OwnMotion) -> NeighbourSample:
+    """Advance a held sample of j to the time of agent i's motion, to first order in the gap.
+
+    With gap = t_i - t_j, the world relative position grows by (pdot_j - pdot_i) gap and is
+    re-expressed in i's body frame, which turned by omega_i gap meanwhile; j's heading
+    advances by omega_j gap. j's body motion is kept (held velocity and acceleration).
+
+    :param sample: j's last accepted sample.
+    :param own: agent i's motion at the time to extrapolate to.
+    :returns: the sample as it would read at ``own.t``.
+    """
+    gap = own.t - sample.t
+    if gap == 0.0:
+        return sample
+    turn = -own.omega * gap
+    ct, st = math.cos(turn), math.sin(turn)
+    pdot_j, _ = neighbour_world_motion(sample)
+    c, s = math.cos(own.heading), math.sin(own.heading)
+    # j's velocity in i's current body frame, minus i's own body velocity: relative velocity.
+    rv_x = c * pdot_j[0] + s * pdot_j[1] - own.v_x
+    rv_y = -s * pdot_j[0] + c * pdot_j[1] - own.v_y
+    return NeighbourSample(
+        id=sample.id, t=own.t,
+        dx=ct * sample.dx - st * sample.dy + rv_x * gap,
+        dy=st * sample.dx + ct * sample.dy + rv_y * gap,
+        dtheta=wrap_angle(sample.dtheta + (sample.omega - own.omega) * gap),
+        heading=sample.heading + sample.omega * gap,
+        v_x=sample.v_x, v_y=sample.v_y, omega=sample.omega,
+        dv_x=sample.dv_x, dv_y=sample.dv_y, domega=sample.domega)
+
+
+@dataclass(frozen=True)
+class LinkUpdate:
+    """The outcome of one step of link bookkeeping.
+
+    samples: the neighbours in use, each extrapolated to the step time; held: those among them
+    whose sample is not fresh this step; changed: the set in use differs from the last step's;
+    rejected: samples rejected this step (non-finite, stale or out of order, unknown id).
+    """
+
+    samples: dict[int, NeighbourSample]
+    held: tuple[int, ...]
+    changed: bool
+    rejected: int
+
+
+class LinkBook:
+    """Per-neighbour bookkeeping of the last accepted sample: hold, extrapolate, drop, take back.
+
+    A sample is accepted when it is finite, carries a configured id and is strictly newer than
+    the last one accepted from that neighbour. A neighbour without a fresh sample is held
+    (extrapolated with its velocity) while its last sample is at most ``link_timeout_s`` old,
+    then dropped; it is taken back as soon as a new sample is accepted.
+    """
+
+    def __init__(self, neighbour_ids: Iterable[int], link_timeout_s: float) -> None:
+        """:param neighbour_ids: the configured neighbours N_i.
+        :param link_timeout_s: longest hold of a silent neighbour [s], >= 0.
+        """
+        self._ids = tuple(sorted(set(int(j) for j in neighbour_ids)))
+        if not (math.isfinite(link_timeout_s) and link_timeout_s >= 0.0):
+            raise LinkTimeoutError(f"link_timeout_s must be finite and >= 0, got {link_timeout_s!r}")
+        self._timeout_s = float(link_timeout_s)
+        self._last: dict[int, NeighbourSample] = {}
+        self._in_use: tuple[int, ...] | None = None
+        self._rejected_total: dict[int, int] = {}
+
+    @property
+    def rejected_total(self) -> dict[int, int]:
+        """Samples rejected so far, by neighbour id (unknown ids included)."""
+        return dict(self._rejected_total)
+
+    def reset(self) -> None:
+        """Forget every sample (the counters are kept)."""
+        self._last.clear()
+        self._in_use = None
+
+    def update(self, own: OwnMotion, samples: Mapping[int, NeighbourSample]) -> LinkUpdate:
+        """Take this step's samples and decide which neighbours are in use at ``own.t``.
+
+        :param own: agent i's motion at the step time.
+        :param samples: the samples that arrived since the last step, keyed by neighbour id.
+        :returns: the neighbours in use (extrapolated to own.t) and what changed.
+        """
+        rejected = 0
+        fresh = set()
+        for key, sample in samples.items():
+            last = self._last.get(sample.id)
+            if (key != sample.id or sample.id not in self._ids or not sample.is_finite()
+                    or (last is not None and sample.t <= last.t)):
+                self._rejected_total[key] = self._rejected_total.get(key, 0) + 1
+                rejected += 1
+                continue
+            self._last[sample.id] = sample
+            fresh.add(sample.id)
+        in_use: dict[int, NeighbourSample] = {}
+        for j in self._ids:
+            last = self._last.get(j)
+            if last is not None and own.t - last.t <= self._timeout_s + _STAMP_TOLERANCE_S:
+                in_use[j] = extrapolate(last, own)
+        ids = tuple(in_use)
+        changed = ids != self._in_use
+        self._in_use = ids
+        return LinkUpdate(in_use, tuple(j for j in ids if j not in fresh), changed, rejected)
