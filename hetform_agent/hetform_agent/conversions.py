@@ -1,0 +1,109 @@
+"""Conversions between hetform_msgs messages and the controller core's plain values.
+
+The agent node converts at its edge: a message becomes floats (or ``None`` when any of its
+numbers is not finite, so a corrupt message is never used), the core computes, and its
+:class:`~hetform_agent.controller.ControlOutput` becomes ControlInput and FormationStatus.
+Stamps are kept as integer nanoseconds, so stamps of different topics compare exactly.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PointStamped
+from hetform_msgs.msg import BodyMotion, ControlInput, FormationStatus, RelativePose
+
+from .controller import ControlOutput, NeighbourSample, OwnMotion
+
+Pose = tuple[float, float, float]
+"""(dx, dy, dtheta) of a RelativePose: the target in the observer's body frame [m, m, rad]."""
+
+_NS_PER_S = 1_000_000_000
+
+
+def stamp_ns(stamp: Time) -> int:
+    """A message stamp as integer nanoseconds.
+
+    :param stamp: ``header.stamp``.
+    :returns: sec * 1e9 + nanosec.
+    """
+    return stamp.sec * _NS_PER_S + stamp.nanosec
+
+
+def seconds(ns: int) -> float:
+    """Integer nanoseconds as seconds [s] (correctly rounded, so 70_000_000 -> 0.07)."""
+    return ns / _NS_PER_S
+
+
+def time_msg(ns: int) -> Time:
+    """Integer nanoseconds as a ``builtin_interfaces/Time``."""
+    sec, nanosec = divmod(ns, _NS_PER_S)
+    return Time(sec=sec, nanosec=nanosec)
+
+
+def _all_finite(values: Sequence[float]) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+def body_motion(msg: BodyMotion) -> OwnMotion | None:
+    """A BodyMotion (own or a neighbour's broadcast) as core values, None if not finite.
+
+    :param msg: the message; its stamp becomes ``t`` [s].
+    :returns: heading, body velocities and their derivatives, or None.
+    """
+    v, a = msg.velocity, msg.acceleration
+    values = (msg.heading, v.linear.x, v.linear.y, v.angular.z, a.linear.x, a.linear.y, a.angular.z)
+    if not _all_finite(values):
+        return None
+    return OwnMotion(seconds(stamp_ns(msg.header.stamp)), *values)
+
+
+def relative_pose(msg: RelativePose) -> Pose | None:
+    """A RelativePose as (dx, dy, dtheta), None if not finite."""
+    pose = (msg.dx, msg.dy, msg.dtheta)
+    return pose if _all_finite(pose) else None
+
+
+def gnss_xy(msg: PointStamped) -> tuple[float, float] | None:
+    """The leader's GNSS world position (x, y) [m], None if not finite (z is ignored)."""
+    xy = (msg.point.x, msg.point.y)
+    return xy if _all_finite(xy) else None
+
+
+def neighbour_sample(j: int, pose: Pose, motion: OwnMotion) -> NeighbourSample:
+    """Neighbour j's sample at the stamp its relative pose and broadcast motion share.
+
+    :param j: neighbour id.
+    :param pose: agent i's ranging of j (:func:`relative_pose`).
+    :param motion: j's broadcast motion as i heard it (:func:`body_motion`).
+    :returns: the core's sample, stamped ``motion.t``.
+    """
+    return NeighbourSample(j, motion.t, pose[0], pose[1], pose[2], motion.heading, motion.v_x, motion.v_y,
+                           motion.omega, motion.dv_x, motion.dv_y, motion.domega)
+
+
+def control_input(agent_id: int, stamp: int, output: ControlOutput,
+                  actuator_names: Sequence[str]) -> ControlInput:
+    """The ControlInput answering sensor stamp ``stamp`` [ns] with one step's output."""
+    msg = ControlInput(id=agent_id, tau1=float(output.tau1), tau2=float(output.tau2),
+                       actuator_names=list(actuator_names), actuators=[float(u) for u in output.actuators],
+                       saturated=bool(output.saturated))
+    msg.header.stamp = time_msg(stamp)
+    msg.header.frame_id = f"agent_{agent_id}/base_link"
+    return msg
+
+
+def formation_status(agent_id: int, stamp: int, output: ControlOutput, rejected_messages: int) -> FormationStatus:
+    """The FormationStatus of one step, stamped ``stamp`` [ns].
+
+    :param rejected_messages: inputs rejected so far (stale, out of order, non-finite).
+    """
+    msg = FormationStatus(id=agent_id, formation_error=[float(e) for e in output.formation_error],
+                          z=[float(z) for z in output.z], s=float(output.s), mode=int(output.mode),
+                          neighbors_used=[int(j) for j in output.neighbors_used],
+                          weights_used=[float(w) for w in output.weights_used],
+                          rejected_messages=int(rejected_messages))
+    msg.header.stamp = time_msg(stamp)
+    msg.header.frame_id = "world"
+    return msg

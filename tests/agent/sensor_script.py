@@ -1,0 +1,164 @@
+"""A scripted stand-in for the simulator's side of one agent: sensors in, commands collected.
+
+It publishes an agent's own motion, its link messages (relative pose + neighbour motion) and
+the leader's GNSS for given stamps, in the order the lockstep protocol uses (links first, own
+motion last) unless told otherwise, and collects the agent's ``cmd`` and ``status`` by stamp.
+"""
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+from geometry_msgs.msg import PointStamped
+from hetform_msgs.msg import BodyMotion, ControlInput, FormationStatus, RelativePose
+from rclpy.context import Context
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from hetform_agent import topics
+from hetform_agent.conversions import stamp_ns, time_msg
+from hetform_bringup.testing import wait_for
+
+
+@dataclass(frozen=True)
+class Motion:
+    """A BodyMotion's numbers: heading [rad], body velocity and its derivative."""
+
+    heading: float = 0.0
+    v_x: float = 0.0
+    v_y: float = 0.0
+    omega: float = 0.0
+    dv_x: float = 0.0
+    dv_y: float = 0.0
+    domega: float = 0.0
+
+
+@dataclass(frozen=True)
+class Link:
+    """What neighbour j's edge delivers: its pose in the agent's body frame and its motion."""
+
+    dx: float
+    dy: float
+    dtheta: float = 0.0
+    motion: Motion = Motion()
+
+
+def ns(t: float) -> int:
+    """Seconds to the integer nanoseconds the node keys stamps by."""
+    return round(t * 1e9)
+
+
+class SensorScript:
+    """Publishes one agent's inputs and records its answers.
+
+    :param context: the test's rclpy context.
+    :param agent_id: the agent under test.
+    :param neighbours: its neighbour ids.
+    :param mode: 'lockstep' or 'realtime' (the QoS to publish with).
+    :param gnss: also publish ``/agent_0/gnss`` (leader).
+    """
+
+    def __init__(self, context: Context, agent_id: int, neighbours: Iterable[int], mode: str = "lockstep",
+                 gnss: bool = False) -> None:
+        self.node = Node("sensor_script", context=context)
+        self.agent_id = agent_id
+        qos = topics.sensor_qos(mode)
+        self._own = self.node.create_publisher(BodyMotion, topics.motion_topic(agent_id), qos)
+        self._poses = {j: self.node.create_publisher(RelativePose, topics.relative_pose_topic(agent_id, j), qos)
+                       for j in neighbours}
+        self._motions = {j: self.node.create_publisher(BodyMotion, topics.neighbour_motion_topic(agent_id, j), qos)
+                         for j in neighbours}
+        self._gnss = self.node.create_publisher(PointStamped, topics.GNSS_TOPIC, qos) if gnss else None
+        self._clock = self.node.create_publisher(Clock, topics.CLOCK_TOPIC, topics.clock_qos())
+        self.cmds: dict[int, list[ControlInput]] = defaultdict(list)
+        self.statuses: dict[int, list[FormationStatus]] = defaultdict(list)
+        self.cmd_log: list[ControlInput] = []
+        self.status_log: list[FormationStatus] = []
+        self.node.create_subscription(ControlInput, topics.cmd_topic(agent_id), self._on_cmd,
+                                      topics.command_qos(mode))
+        self.node.create_subscription(FormationStatus, topics.status_topic(agent_id), self._on_status,
+                                      topics.record_qos())
+
+    def _on_cmd(self, msg: ControlInput) -> None:
+        self.cmds[stamp_ns(msg.header.stamp)].append(msg)
+        self.cmd_log.append(msg)
+
+    def _on_status(self, msg: FormationStatus) -> None:
+        self.statuses[stamp_ns(msg.header.stamp)].append(msg)
+        self.status_log.append(msg)
+
+    def publishers(self) -> list:
+        """Every sensor publisher (the clock's excluded)."""
+        pubs = [self._own, *self._poses.values(), *self._motions.values()]
+        return pubs + ([self._gnss] if self._gnss is not None else [])
+
+    def wait_ready(self, timeout_s: float = 10.0) -> bool:
+        """Every sensor topic is matched by the agent, and its cmd and status reach us."""
+        return wait_for(lambda: all(p.get_subscription_count() > 0 for p in self.publishers())
+                        and self.node.count_publishers(topics.cmd_topic(self.agent_id)) > 0
+                        and self.node.count_publishers(topics.status_topic(self.agent_id)) > 0, timeout_s)
+
+    def clock(self, t: float) -> None:
+        """Publish /clock = t."""
+        self._clock.publish(Clock(clock=time_msg(ns(t))))
+
+    @staticmethod
+    def _motion_msg(who: int, t: float, m: Motion) -> BodyMotion:
+        msg = BodyMotion(id=who, heading=m.heading)
+        msg.header.stamp = time_msg(ns(t))
+        msg.header.frame_id = f"agent_{who}/base_link"
+        msg.velocity.linear.x, msg.velocity.linear.y, msg.velocity.angular.z = m.v_x, m.v_y, m.omega
+        msg.acceleration.linear.x, msg.acceleration.linear.y, msg.acceleration.angular.z = m.dv_x, m.dv_y, m.domega
+        return msg
+
+    def own(self, t: float, motion: Motion = Motion(), links_up: Sequence[int] = ()) -> None:
+        """Publish the agent's own motion stamped t."""
+        msg = self._motion_msg(self.agent_id, t, motion)
+        msg.links_up = [int(j) for j in links_up]
+        self._own.publish(msg)
+
+    def link(self, j: int, t: float, link: Link, parts: str = "pose+motion") -> None:
+        """Publish neighbour j's relative pose and/or motion stamped t."""
+        if "pose" in parts.split("+"):
+            pose = RelativePose(observer_id=self.agent_id, target_id=j, dx=link.dx, dy=link.dy, dtheta=link.dtheta)
+            pose.header.stamp = time_msg(ns(t))
+            self._poses[j].publish(pose)
+        if "motion" in parts.split("+"):
+            self._motions[j].publish(self._motion_msg(j, t, link.motion))
+
+    def gnss(self, t: float, x: float, y: float) -> None:
+        """Publish the leader's GNSS position stamped t."""
+        msg = PointStamped()
+        msg.header.stamp = time_msg(ns(t))
+        msg.header.frame_id = "world"
+        msg.point.x, msg.point.y = x, y
+        self._gnss.publish(msg)
+
+    def step(self, t: float, links: dict[int, Link], motion: Motion = Motion(), own_first: bool = False,
+             links_up: Sequence[int] | None = None) -> None:
+        """One lockstep step: the links delivered at t, then (or first) the own motion listing them."""
+        listed = sorted(links) if links_up is None else links_up
+        if own_first:
+            self.own(t, motion, listed)
+        for j, link in links.items():
+            self.link(j, t, link)
+        if not own_first:
+            self.own(t, motion, listed)
+
+    def answered(self, t: float, timeout_s: float = 5.0) -> FormationStatus:
+        """Wait for cmd and status stamped t; returns the status (raises on timeout)."""
+        key = ns(t)
+        if not wait_for(lambda: self.cmds.get(key) and self.statuses.get(key), timeout_s):
+            raise AssertionError(f"no answer for t = {t} (answered: {sorted(self.cmds)})")
+        return self.statuses[key][0]
+
+    def cmd(self, t: float) -> ControlInput:
+        """The first cmd stamped t."""
+        return self.cmds[ns(t)][0]
+
+
+def finite(values: Iterable[float]) -> bool:
+    """True when every value is finite."""
+    return all(math.isfinite(v) for v in values)
