@@ -1,0 +1,14 @@
+# expect: gains.k1: k1 = 1 must exceed omega_M*Delta_x + c*Delta_y = 2*0.75 + 3*0 = 1.5 (Eq. (27), Theorem 1); affects agent 1
+vehicles:
+  vessel: {kind: vessel_diagonal, parameters: eq29}
+  robot: {kind: diff_drive, parameters: eq31}
+leader:
+  type: virtual
+  path: {type: sine}
+agents:
+  - {id: 1, vehicle: vessel, initial_pose: [-2.0, 1.0, 0.0], neighbors: [{id: 0, offset: [-2.0, 1.0]}]}
+  - {id: 2, vehicle: robot, initial_pose: [-2.0, -1.0, 0.0], neighbors: [{id: 1, offset: [0.0, -2.0]}]}
+timing: {duration_s: 5.0}
+linear_law: paper
+gains: {k1: 1.0}
+bounds: {delta_x: 0.75, delta_omega: 0.75}

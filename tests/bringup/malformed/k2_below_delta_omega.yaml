@@ -1,0 +1,12 @@
+# expect: agents[1].gains.k2: k2 = 0.5 must exceed Delta_omega = 0.75 (Eq. (21), Theorem 1)
+vehicles:
+  vessel: {kind: vessel_diagonal, parameters: eq29}
+  robot: {kind: diff_drive, parameters: eq31}
+leader:
+  type: virtual
+  path: {type: sine}
+agents:
+  - {id: 1, vehicle: vessel, initial_pose: [-2.0, 1.0, 0.0], neighbors: [{id: 0, offset: [-2.0, 1.0]}]}
+  - {id: 2, vehicle: robot, initial_pose: [-2.0, -1.0, 0.0], neighbors: [{id: 1, offset: [0.0, -2.0]}], gains: {k2: 0.5}}
+timing: {duration_s: 5.0}
+bounds: {delta_x: 0.75, delta_omega: 0.75}
