@@ -70,8 +70,8 @@ def _gains(gains: Gains) -> dict[str, float]:
 def agent_parameters(scenario: Scenario, agent_id: int) -> dict[str, ParameterValue]:
     """Parameters of ``/agent_<id>/controller`` (flat, dotted names; empty values omitted).
 
-    A vehicle leader (role ``leader``) has the one virtual reference neighbour 0 with weight 1
-    and zero offset, which its node builds from ``path.*``.
+    A vehicle leader (role ``leader``) has no ``neighbors``: its one neighbour, the virtual
+    reference point of its path, is built on board from ``path.*`` and its GNSS.
 
     :raises ParameterError: for an unknown id or a virtual leader (it runs no controller).
     """
@@ -80,7 +80,7 @@ def agent_parameters(scenario: Scenario, agent_id: int) -> dict[str, ParameterVa
         if leader.vehicle is None or leader.gains is None:
             raise ParameterError("agent 0 is a virtual leader: it runs no controller node")
         spec, gains = scenario.vehicle(leader.vehicle), leader.gains
-        neighbors, weights, offsets_x, offsets_y = [LEADER_ID], [1.0], ["0"], ["0"]
+        neighbors, weights, offsets_x, offsets_y = [], [], [], []
     else:
         try:
             agent = scenario.agent(agent_id)

@@ -1,0 +1,138 @@
+"""World samples <-> hetform_msgs (design-notes section 2), filled into pre-built messages.
+
+The simulator builds every message object once and refills it each step (a publish
+serialises at once, so reuse is safe); these functions do the refilling. Stamps are integer
+nanoseconds of the sample time, so a command's stamp can be compared exactly.
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PointStamped
+from rosgraph_msgs.msg import Clock
+
+from hetform_msgs.msg import BodyMotion, ControlInput, GroundTruth, RelativePose, VehicleState
+
+from .markers import VehiclePose
+from .world import LEADER_ID, LinkSample, MotionSample, VehicleTruth
+
+WORLD_FRAME = "world"
+
+Stamp = tuple[int, int]
+"""(sec, nanosec) of a builtin_interfaces/Time."""
+
+
+def base_link(agent_id: int) -> str:
+    """``agent_<id>/base_link``: the body frame of agent ``id`` (REP 103: x forward, y left)."""
+    return f"agent_{int(agent_id)}/base_link"
+
+
+def stamp_of(t: float) -> Stamp:
+    """(sec, nanosec) of a sample time t >= 0 [s], rounded to the nearest nanosecond."""
+    return divmod(round(t * 1e9), 1_000_000_000)
+
+
+def time_of(stamp: Time) -> Stamp:
+    """(sec, nanosec) of a message stamp."""
+    return stamp.sec, stamp.nanosec
+
+
+def set_stamp(stamp: Time, value: Stamp) -> None:
+    """Write (sec, nanosec) into a message stamp in place."""
+    stamp.sec, stamp.nanosec = value
+
+
+def motion_message(agent_id: int) -> BodyMotion:
+    """A BodyMotion of agent ``id`` in its body frame, to be refilled by :func:`fill_motion`."""
+    msg = BodyMotion(id=agent_id)
+    msg.header.frame_id = base_link(agent_id)
+    return msg
+
+
+def fill_motion(msg: BodyMotion, sample: MotionSample, stamp: Stamp) -> None:
+    """Own or neighbour motion: heading, body velocity and its time derivative (BodyMotion).
+
+    :param msg: a message from :func:`motion_message` for ``sample.id``.
+    :param sample: the world's motion sample.
+    :param stamp: its sample time.
+    """
+    set_stamp(msg.header.stamp, stamp)
+    msg.heading = sample.heading
+    velocity, acceleration = msg.velocity, msg.acceleration
+    velocity.linear.x, velocity.linear.y, velocity.angular.z = sample.v_x, sample.v_y, sample.omega
+    acceleration.linear.x, acceleration.linear.y, acceleration.angular.z = sample.dv_x, sample.dv_y, sample.domega
+
+
+def relative_pose_message(observer_id: int, target_id: int) -> RelativePose:
+    """A RelativePose of ``target_id`` as ``observer_id`` measures it, in the observer's body frame."""
+    msg = RelativePose(observer_id=observer_id, target_id=target_id)
+    msg.header.frame_id = base_link(observer_id)
+    return msg
+
+
+def fill_relative_pose(msg: RelativePose, link: LinkSample, stamp: Stamp) -> None:
+    """p_j - p_i in i's body frame and theta_j - theta_i (RelativePose) of one link sample.
+
+    :param msg: a message from :func:`relative_pose_message` for this edge.
+    :param link: the delivered sample.
+    :param stamp: its sample time (older than now under a delay).
+    """
+    set_stamp(msg.header.stamp, stamp)
+    msg.dx, msg.dy, msg.dtheta = link.dx, link.dy, link.dtheta
+
+
+def gnss_message() -> PointStamped:
+    """The vehicle leader's GNSS fix, in the world frame."""
+    msg = PointStamped()
+    msg.header.frame_id = WORLD_FRAME
+    return msg
+
+
+def fill_gnss(msg: PointStamped, position: tuple[float, float], stamp: Stamp) -> None:
+    """The leader's world position (x, y) [m] at the sample time."""
+    set_stamp(msg.header.stamp, stamp)
+    msg.point.x, msg.point.y = position
+
+
+def clock_message() -> Clock:
+    """A ``/clock`` message."""
+    return Clock()
+
+
+def ground_truth_message(truths: Sequence[VehicleTruth]) -> GroundTruth:
+    """A GroundTruth with one VehicleState per vehicle (ids and types fixed), leader first."""
+    msg = GroundTruth(vehicles=[VehicleState(id=v.id, vehicle_type=v.vehicle_type) for v in truths])
+    msg.header.frame_id = WORLD_FRAME
+    return msg
+
+
+def fill_ground_truth(msg: GroundTruth, truths: Sequence[VehicleTruth], stamp: Stamp) -> None:
+    """Every vehicle's true state and its true formation error (Eq. 5) at the sample time.
+
+    :param msg: a message from :func:`ground_truth_message` for the same vehicles, same order.
+    :param truths: ``World.ground_truth()``.
+    :param stamp: the sample time.
+    """
+    set_stamp(msg.header.stamp, stamp)
+    for state, truth in zip(msg.vehicles, truths):
+        state.x, state.y, state.theta = truth.x, truth.y, truth.theta
+        velocity = state.velocity
+        velocity.linear.x, velocity.linear.y, velocity.angular.z = truth.v_x, truth.v_y, truth.omega
+        state.actuators = truth.actuators
+        state.formation_error[:] = truth.formation_error
+
+
+def commanded_actuators(msg: ControlInput) -> tuple[float, ...]:
+    """The physical inputs a command carries (the simulator applies these, not tau1/tau2)."""
+    return tuple(msg.actuators)
+
+
+def marker_poses(truths: Sequence[VehicleTruth]) -> list[VehiclePose]:
+    """What ``/sim/markers`` shows of each vehicle; desired position p_i - e_i for followers (Eq. 5)."""
+    poses = []
+    for truth in truths:
+        ex, ey, _ = truth.formation_error
+        desired = None if truth.id == LEADER_ID else (truth.x - ex, truth.y - ey)
+        poses.append(VehiclePose(truth.id, truth.vehicle_type, truth.x, truth.y, truth.theta, desired))
+    return poses

@@ -1,0 +1,506 @@
+"""The simulator node: the pure :class:`~hetform_sim.world.World` as ROS topics (design-notes 1-3).
+
+Node ``simulator`` in namespace ``/sim``; parameters in :mod:`hetform_sim.parameters`. Topics,
+with names and QoS from :mod:`hetform_agent.topics` (which says why each QoS was chosen):
+
+- ``/clock`` (rosgraph_msgs/Clock) = t_k, every step;
+- ``/sim/ground_truth`` (GroundTruth, frame "world"): every vehicle, leader first, with its
+  true formation error (Eq. 5, weights in force), every step and after the last one;
+- per directed edge j -> i only: ``/agent_<i>/neighbors/agent_<j>/relative_pose`` and
+  ``.../motion``, stamped with their sample time (older under a delay fault), nothing while
+  the edge is broken or the sample is lost;
+- ``/agent_0/gnss`` (PointStamped, frame "world"), vehicle leader only;
+- ``/agent_<i>/motion`` (BodyMotion) of every agent with a plant, last in each step, whose
+  ``links_up`` lists (lockstep) the neighbours whose two link messages stamped t_k were sent;
+- ``/sim/markers`` (MarkerArray) every ``markers_rate_hz`` of simulated time.
+It subscribes to ``/agent_<i>/cmd`` (ControlInput; the ``actuators`` are applied, tau1/tau2
+ignored) and to ``/hetform/<name>/progress`` (rosgraph_msgs/Clock) of each participant.
+
+Lockstep is a state machine driven by callbacks plus a short wall timer, never a blocking
+loop, so it runs alone or in one executor with in-process agents:
+STARTING (timer: wait until every per-agent topic is matched and every participant reported)
+-> RUNNING (step k is out; the command that completes it, or the progress report that
+releases it, integrates to t_{k+1} and publishes step k+1 at once; the timer re-sends
+unanswered steps and gives up on dead agents and participants) -> FINISHING (the last ground
+truth is out; wait for participants to report it) -> DONE (``done`` holds the RunOutcome).
+Realtime: after the same start gate a wall timer at ``control_rate_hz`` steps the world with
+the latest valid command of each agent held, and publishes the same topics (``links_up`` empty);
+participants gate only the start and the end (a wall clock cannot wait for them).
+
+Every command goes through the world's guards (non-finite or out-of-limit inputs are rejected,
+counted, logged at most once per second per agent, and the last valid command is held). A
+divergence publishes the ground truth of the diverged instant, then ends the run with
+"diverged: agent N at t = X.XXX s" (exit code 3).
+"""
+from __future__ import annotations
+
+import enum
+import math
+import sys
+import time
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import rclpy
+from geometry_msgs.msg import PointStamped
+from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rclpy.timer import Timer
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock as ClockMsg
+from visualization_msgs.msg import MarkerArray
+
+from hetform_agent import topics
+from hetform_msgs.msg import BodyMotion, ControlInput, GroundTruth, RelativePose
+
+from .lockstep import AnswerBook, ProgressGate
+from .markers import build_markers
+from .messages import (clock_message, commanded_actuators, fill_gnss, fill_ground_truth, fill_motion,
+                       fill_relative_pose, gnss_message, ground_truth_message, marker_poses, motion_message,
+                       relative_pose_message, set_stamp, stamp_of)
+from .parameters import SimulatorParameterError, read_settings, read_world
+from .world import LEADER_ID, CommandRejected, Divergence, World, WorldConfigError
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+"""The run could not start (startup timeout)."""
+EXIT_BAD_PARAMETERS = 2
+EXIT_DIVERGED = 3
+EXIT_INTERRUPTED = 130
+
+_TICK_S = 0.02
+"""Wall period of the bookkeeping timer (start gate, re-sends, timeouts) [s]."""
+_ADVANCE_BUDGET_S = 0.015
+"""Longest a callback steps on its own when nobody needs to answer (every agent dead) [s]."""
+_WAIT_LOG_S = 2.0
+"""Wall period of the 'waiting for ...' log while starting [s]."""
+_REJECT_LOG_S = 1.0
+"""At most one rejected-command warning per agent per this many wall seconds [s]."""
+
+# The default QoS-event handlers are waitables rebuilt into every wait set; on the per-step
+# topics they cost a third of the step rate, and all QoS comes from hetform_agent.topics anyway.
+_NO_PUB_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
+_NO_SUB_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
+
+
+class Phase(enum.Enum):
+    """Where a run is."""
+
+    STARTING = "starting"
+    RUNNING = "running"
+    FINISHING = "finishing"
+    DONE = "done"
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """How a run ended: the process exit code and a one-line message."""
+
+    exit_code: int
+    message: str
+
+
+class _LinkOut:
+    """The two publishers and pre-built messages of one directed edge."""
+
+    __slots__ = ("pose_pub", "pose_msg", "motion_pub", "motion_msg")
+
+    def __init__(self, node: Node, source: int, target: int, qos: QoSProfile) -> None:
+        self.pose_pub = node.create_publisher(RelativePose, topics.relative_pose_topic(target, source), qos,
+                                              event_callbacks=_NO_PUB_EVENTS)
+        self.motion_pub = node.create_publisher(BodyMotion, topics.neighbour_motion_topic(target, source), qos,
+                                                event_callbacks=_NO_PUB_EVENTS)
+        self.pose_msg = relative_pose_message(target, source)
+        self.motion_msg = motion_message(source)
+
+    def publish(self) -> None:
+        """Send both messages as they are filled now."""
+        self.pose_pub.publish(self.pose_msg)
+        self.motion_pub.publish(self.motion_msg)
+
+    def matched(self) -> bool:
+        """Both topics have a subscriber (the target agent)."""
+        return self.pose_pub.get_subscription_count() > 0 and self.motion_pub.get_subscription_count() > 0
+
+
+class SimulatorNode(Node):
+    """Integrates every plant and plays every sensor and radio link, in lockstep or realtime.
+
+    Constructible in-process (tests pass ``context`` and ``parameter_overrides``) or run as its
+    own process by :func:`main`. After construction nothing happens until an executor spins it;
+    ``done`` completes with a :class:`RunOutcome` when the run ends.
+
+    Attributes for callers: ``phase``, ``steps`` (control periods integrated), ``rejected``
+    (rejected commands per agent), ``unresponsive`` (agents ever given up), ``resends``,
+    ``step_rate`` (steps per wall second), ``outcome``.
+
+    :raises SimulatorParameterError: for missing, mistyped or inconsistent parameters.
+    """
+
+    def __init__(self, **node_kwargs: Any) -> None:
+        super().__init__("simulator", namespace="/sim", **node_kwargs)
+        try:
+            self.settings = read_settings(self)
+            self.world = World(read_world(self, self.settings))
+        except WorldConfigError as err:
+            self.destroy_node()
+            raise SimulatorParameterError(str(err)) from None
+        except SimulatorParameterError:
+            self.destroy_node()
+            raise
+        self.done = Future()
+        self.outcome: RunOutcome | None = None
+        self.phase = Phase.STARTING
+        self.steps = 0
+        self.resends = 0
+        self._lockstep = self.settings.mode == "lockstep"
+        self._period_ns = 1e9 / self.settings.control_rate_hz
+        self._answers = AnswerBook(self.world.agent_ids, self.settings.agent_timeout_s, self.settings.resend_s)
+        self._gate = ProgressGate(self.settings.participants, self.settings.participant_window,
+                                  self.settings.agent_timeout_s)
+        self._pending: dict[int, tuple[float, ...]] = {}
+        self._stamp = stamp_of(0.0)
+        self._delivered: list[tuple[int, int]] = []
+        self._fresh: set[tuple[int, int]] = set()
+        self._last_reject_log: dict[int, float] = {}
+        self._suppressed: dict[int, int] = {}
+        self._final_outcome: RunOutcome | None = None
+        self._create_endpoints()
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._created_at = time.monotonic()
+        self._run_started_at: float | None = None
+        self._ended_at: float | None = None
+        self._next_wait_log = self._created_at + _WAIT_LOG_S
+        self._tick = self.create_timer(_TICK_S, self._on_tick, clock=self._steady)
+        self._realtime_timer: Timer | None = None
+
+    # -- endpoints ------------------------------------------------------------------------------
+
+    def _create_endpoints(self) -> None:
+        mode = self.settings.mode
+        sensor_qos = topics.sensor_qos(mode)
+        world = self.world
+        self._clock_pub = self.create_publisher(ClockMsg, topics.CLOCK_TOPIC, topics.clock_qos())
+        self._clock_msg = clock_message()
+        self._truth_pub = self.create_publisher(GroundTruth, topics.GROUND_TRUTH_TOPIC, topics.record_qos(),
+                                                event_callbacks=_NO_PUB_EVENTS)
+        self._truth_msg = ground_truth_message(world.ground_truth())
+        self._markers_every = self.settings.markers_every
+        self._markers_pub = (self.create_publisher(MarkerArray, topics.MARKERS_TOPIC, topics.markers_qos())
+                             if self._markers_every else None)
+        self._links = {(e.source, e.target): _LinkOut(self, e.source, e.target, sensor_qos)
+                       for e in world.config.edges}
+        self._motion_out = {i: (self.create_publisher(BodyMotion, topics.motion_topic(i), sensor_qos,
+                                                      event_callbacks=_NO_PUB_EVENTS), motion_message(i))
+                            for i in world.agent_ids}
+        self._gnss_out: tuple[Any, PointStamped] | None = None
+        if LEADER_ID in world.agent_ids:
+            self._gnss_out = (self.create_publisher(PointStamped, topics.GNSS_TOPIC, sensor_qos,
+                                                    event_callbacks=_NO_PUB_EVENTS), gnss_message())
+        cmd_qos = topics.command_qos(mode)
+        self._cmd_subs = {i: self.create_subscription(ControlInput, topics.cmd_topic(i), self._cmd_callback(i),
+                                                      cmd_qos, event_callbacks=_NO_SUB_EVENTS)
+                          for i in world.agent_ids}
+        self._progress_subs = {name: self.create_subscription(ClockMsg, topics.progress_topic(name),
+                                                              self._progress_callback(name), topics.record_qos())
+                               for name in self.settings.participants}
+
+    def _cmd_callback(self, agent_id: int) -> Callable[[ControlInput], None]:
+        return lambda msg: self._on_cmd(agent_id, msg)
+
+    def _progress_callback(self, name: str) -> Callable[[ClockMsg], None]:
+        return lambda msg: self._on_progress(name, msg)
+
+    # -- public state ---------------------------------------------------------------------------
+
+    @property
+    def rejected(self) -> dict[int, int]:
+        """Rejected commands so far, per agent."""
+        return dict(self.world.rejected)
+
+    @property
+    def unresponsive(self) -> set[int]:
+        """Agents that were marked unresponsive at some point of the run."""
+        return set(self._answers.ever_unresponsive)
+
+    @property
+    def step_rate(self) -> float:
+        """Control periods integrated per wall second since the first step (0 before it)."""
+        if self._run_started_at is None:
+            return 0.0
+        elapsed = (self._ended_at or time.monotonic()) - self._run_started_at
+        return self.steps / elapsed if elapsed > 0.0 else 0.0
+
+    # -- publishing -----------------------------------------------------------------------------
+
+    def _publish_sample(self, final: bool) -> None:
+        """Publish step k: /clock, ground truth, link messages, GNSS, markers, own motions last.
+
+        :param final: after the last step (or a divergence) only /clock and the ground truth go out.
+        """
+        world = self.world
+        t = world.t
+        stamp = stamp_of(t)
+        self._stamp = stamp
+        set_stamp(self._clock_msg.clock, stamp)
+        self._clock_pub.publish(self._clock_msg)
+        truths = world.ground_truth()
+        fill_ground_truth(self._truth_msg, truths, stamp)
+        self._truth_pub.publish(self._truth_msg)
+        if final:
+            return
+        measurement = world.measure()
+        delivered, fresh = self._delivered, self._fresh
+        delivered.clear()
+        fresh.clear()
+        for key, link in measurement.links.items():
+            out = self._links[key]
+            taken_now = link.t == t  # both are k * period: exact
+            link_stamp = stamp if taken_now else stamp_of(link.t)
+            fill_relative_pose(out.pose_msg, link, link_stamp)
+            fill_motion(out.motion_msg, link.motion, link_stamp)
+            out.publish()
+            delivered.append(key)
+            if taken_now:
+                fresh.add(key)
+        if self._gnss_out is not None:
+            publisher, msg = self._gnss_out
+            fill_gnss(msg, measurement.gnss, stamp)
+            publisher.publish(msg)
+        if self._markers_every and self.steps % self._markers_every == 0:
+            self._markers_pub.publish(build_markers(marker_poses(truths), delivered, self._truth_msg.header.stamp))
+        lockstep = self._lockstep
+        for agent_id, (publisher, msg) in self._motion_out.items():
+            fill_motion(msg, measurement.own[agent_id], stamp)
+            if lockstep:
+                msg.links_up = [j for j in measurement.links_up[agent_id] if (j, agent_id) in fresh]
+            publisher.publish(msg)
+
+    def _resend(self, agent_id: int) -> None:
+        """Publish the open step's messages to one agent again (it answers with its cached command)."""
+        for key in self._delivered:
+            if key[1] == agent_id:
+                self._links[key].publish()
+        if agent_id == LEADER_ID and self._gnss_out is not None:
+            self._gnss_out[0].publish(self._gnss_out[1])
+        publisher, msg = self._motion_out[agent_id]
+        publisher.publish(msg)
+        self.resends += 1
+
+    # -- stepping -------------------------------------------------------------------------------
+
+    def _advance(self) -> None:
+        """Apply this step's commands (guarded), integrate to t_{k+1}, publish the next step."""
+        commands, self._pending = self._pending, {}
+        try:
+            rejected = self.world.step(commands)
+        except Divergence as err:
+            self.steps += 1
+            self._publish_sample(final=True)
+            self.get_logger().error(str(err))
+            self._finish(RunOutcome(EXIT_DIVERGED, str(err)))
+            return
+        self.steps += 1
+        for event in rejected:
+            self._log_rejection(event)
+        final = self.steps >= self.settings.steps
+        self._publish_sample(final)
+        if final:
+            self._finish(RunOutcome(EXIT_OK, "completed"))
+        elif self._lockstep:
+            self._answers.open(time.monotonic())
+
+    def _try_advance(self) -> None:
+        """Step while every live agent has answered and no participant is too far behind."""
+        deadline = time.monotonic() + _ADVANCE_BUDGET_S
+        answers, gate = self._answers, self._gate
+        while (self.phase is Phase.RUNNING and answers.complete()
+               and gate.allows(gate.ahead_limit(self.steps + 1))):
+            self._advance()
+            if time.monotonic() > deadline:
+                break
+
+    def _log_rejection(self, event: CommandRejected) -> None:
+        now = time.monotonic()
+        if now - self._last_reject_log.get(event.id, -math.inf) < _REJECT_LOG_S:
+            self._suppressed[event.id] = self._suppressed.get(event.id, 0) + 1
+            return
+        more = self._suppressed.pop(event.id, 0)
+        self._last_reject_log[event.id] = now
+        self.get_logger().warning(
+            f"agent {event.id}: command {list(event.command)} at t = {event.t:.3f} s rejected ({event.reason});"
+            f" holding its last valid command" + (f" ({more} more rejected since the last report)" if more else ""))
+
+    # -- callbacks ------------------------------------------------------------------------------
+
+    def _on_cmd(self, agent_id: int, msg: ControlInput) -> None:
+        if self.phase is not Phase.RUNNING:
+            return
+        if not self._lockstep:
+            self._pending[agent_id] = commanded_actuators(msg)
+            return
+        stamp = msg.header.stamp
+        counts, revived = self._answers.answer(agent_id, (stamp.sec, stamp.nanosec) == self._stamp)
+        if revived:
+            self.get_logger().info(f"agent {agent_id} is answering again at t = {self.world.t:.3f} s")
+        if counts:
+            self._pending[agent_id] = commanded_actuators(msg)
+            if self._answers.complete():
+                self._try_advance()
+
+    def _on_progress(self, name: str, msg: ClockMsg) -> None:
+        step = round((msg.clock.sec * 1_000_000_000 + msg.clock.nanosec) / self._period_ns)
+        if self._gate.report(name, step):
+            self.get_logger().info(f"participant {name} is reporting again")
+        if self.phase is Phase.RUNNING and self._lockstep:
+            self._try_advance()
+        elif self.phase is Phase.FINISHING:
+            self._check_finished()
+
+    def _on_realtime_tick(self) -> None:
+        if self.phase is Phase.RUNNING:
+            self._advance()
+
+    def _on_tick(self) -> None:
+        now = time.monotonic()
+        if self.phase is Phase.STARTING:
+            self._check_ready(now)
+        elif self.phase is Phase.RUNNING and self._lockstep:
+            waiting = self._answers.waiting()
+            gone = [i for i in waiting if self._cmd_subs[i].get_publisher_count() == 0]
+            poll = self._answers.poll(now, gone)
+            for agent_id, reason in poll.unresponsive:
+                self.get_logger().warning(
+                    f"agent {agent_id} unresponsive at t = {self.world.t:.3f} s ({reason}):"
+                    f" holding its last command, no longer waiting for it")
+            for agent_id in poll.resend:
+                self._resend(agent_id)
+            self._poll_participants(now, self._gate.ahead_limit(self.steps + 1))
+            self._try_advance()
+        elif self.phase is Phase.FINISHING:
+            self._poll_participants(now, self.steps)
+            self._check_finished()
+
+    def _poll_participants(self, now: float, required: int) -> None:
+        gone = [n for n, sub in self._progress_subs.items() if sub.get_publisher_count() == 0]
+        for name, reason in self._gate.poll(now, required, gone).unresponsive:
+            self.get_logger().warning(f"participant {name} unresponsive ({reason}): no longer waiting for it")
+
+    # -- start and end --------------------------------------------------------------------------
+
+    def _missing(self) -> list[str]:
+        """What the start gate still waits for, e.g. ['agent 3 (motion, cmd)', 'participant recorder']."""
+        missing = []
+        for agent_id in sorted(set(self.world.agent_ids) | {target for _, target in self._links}):
+            what = []
+            if agent_id in self._motion_out and self._motion_out[agent_id][0].get_subscription_count() == 0:
+                what.append("motion")
+            what += [f"link {j}->{i}" for (j, i), out in self._links.items() if i == agent_id and not out.matched()]
+            if agent_id == LEADER_ID and self._gnss_out is not None and self._gnss_out[0].get_subscription_count() == 0:
+                what.append("gnss")
+            if agent_id in self._cmd_subs and self._cmd_subs[agent_id].get_publisher_count() == 0:
+                what.append("cmd")
+            if what:
+                missing.append(f"agent {agent_id} ({', '.join(what)})")
+        return missing + [f"participant {name}" for name in self._gate.missing()]
+
+    def _check_ready(self, now: float) -> None:
+        missing = self._missing()
+        waited = now - self._created_at
+        if not missing:
+            self.get_logger().info(
+                f"all {len(self._motion_out)} agents and {len(self._gate.names)} participants matched after"
+                f" {waited:.2f} s: starting ({self.settings.mode}, {self.settings.steps} steps of"
+                f" {self.settings.control_period_s:g} s)")
+            self._start(now)
+        elif waited >= self.settings.startup_timeout_s:
+            self._complete(RunOutcome(EXIT_FAILED, f"startup timeout after {self.settings.startup_timeout_s:g} s:"
+                                                   f" still waiting for {', '.join(missing)}"))
+        elif now >= self._next_wait_log:
+            self._next_wait_log = now + _WAIT_LOG_S
+            self.get_logger().info(f"waiting for {', '.join(missing)}")
+
+    def _start(self, now: float) -> None:
+        self.phase = Phase.RUNNING
+        self._run_started_at = now
+        self._publish_sample(final=False)
+        if self._lockstep:
+            self._answers.open(now)
+            self._try_advance()
+        else:
+            self._realtime_timer = self.create_timer(self.settings.control_period_s, self._on_realtime_tick,
+                                                     clock=self._steady)
+
+    def _finish(self, outcome: RunOutcome) -> None:
+        """The last ground truth is out: wait for the participants to report it, then complete."""
+        self.phase = Phase.FINISHING
+        self._ended_at = time.monotonic()
+        self._final_outcome = outcome
+        if self._realtime_timer is not None:
+            self._realtime_timer.cancel()
+        self._check_finished()
+
+    def _check_finished(self) -> None:
+        if self.phase is Phase.FINISHING and self._gate.allows(self.steps):
+            self._complete(self._final_outcome)
+
+    def _summary(self, outcome: RunOutcome) -> str:
+        rejected = ", ".join(f"agent {i}: {n}" for i, n in self.world.rejected.items() if n) or "none"
+        unresponsive = ", ".join(f"agent {i}" for i in sorted(self.unresponsive)) or "none"
+        return (f"run {outcome.message}: {self.steps} steps to t = {self.world.t:.3f} s at {self.step_rate:.1f}"
+                f" steps per wall second; rejected commands: {rejected}; unresponsive: {unresponsive};"
+                f" re-sends: {self.resends}")
+
+    def _complete(self, outcome: RunOutcome) -> None:
+        self.phase = Phase.DONE
+        self._tick.cancel()
+        if self._ended_at is None:
+            self._ended_at = time.monotonic()
+        if outcome.exit_code == EXIT_OK or outcome.exit_code == EXIT_DIVERGED:
+            self.get_logger().info(self._summary(outcome))
+        else:
+            self.get_logger().error(outcome.message)
+        self.outcome = outcome
+        self.done.set_result(outcome)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the simulator as its own process until the run ends.
+
+    :param args: command line (``--ros-args ...``); None means ``sys.argv``.
+    :returns: exit code 0 (completed), 1 (could not start), 2 (bad parameters), 3 (diverged),
+        130 (interrupted); for non-zero codes the one-line reason goes to stderr.
+    """
+    try:
+        rclpy.init(args=args)
+    except _rclpy.RCLError as err:  # e.g. an unreadable --params-file
+        print(f"hetform_sim: {str(err).split(', at ')[0]}", file=sys.stderr)
+        return EXIT_BAD_PARAMETERS
+    try:
+        node = SimulatorNode()
+    except SimulatorParameterError as err:
+        print(f"hetform_sim: {err}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return EXIT_BAD_PARAMETERS
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        executor.spin_until_future_complete(node.done)
+        outcome = node.outcome or RunOutcome(EXIT_INTERRUPTED, "interrupted")
+    except (KeyboardInterrupt, ExternalShutdownException):
+        outcome = RunOutcome(EXIT_INTERRUPTED, "interrupted")
+    finally:
+        executor.remove_node(node)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    if outcome.exit_code != EXIT_OK:
+        print(outcome.message, file=sys.stderr)
+    return outcome.exit_code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
