@@ -2,16 +2,21 @@
 
 QoS per topic, and why:
 - lockstep: every sensor, link, command and status topic is RELIABLE / KEEP_LAST(100) /
-  VOLATILE. A step is computed only when its inputs are complete, so nothing may be dropped;
-  depth 100 absorbs bursts when a process is briefly descheduled.
+  TRANSIENT_LOCAL. A step is computed only when its inputs are complete, so nothing may be
+  dropped; depth 100 absorbs bursts when a process is briefly descheduled. Transient local
+  because DDS matching is not symmetric: a reader can see a writer before that writer sees the
+  reader, and a volatile writer then sends the first samples to nobody. With transient local
+  a recorder (or agent) that matched late still receives them; volatile readers such as
+  rclpy's time source are unaffected.
 - realtime: sensor and link topics are BEST_EFFORT / KEEP_LAST(5) (sensor data: a late sample
   is worth less than the next one, and a lost one is covered by link_timeout); commands are
   RELIABLE / KEEP_LAST(5) (a command is small and worth delivering).
-- `/sim/ground_truth` and `/agent_<i>/status`: RELIABLE / KEEP_LAST(100) in both modes (for
-  recording: nothing lost).
-- `/sim/markers`: RELIABLE / KEEP_LAST(1), low rate (visualisation only wants the newest).
-- `/clock`: RELIABLE / KEEP_LAST(1); rclpy's time source subscribes BEST_EFFORT, which
-  matches a reliable publisher.
+- `/sim/ground_truth`, `/agent_<i>/status` and progress topics: RELIABLE / KEEP_LAST(100) /
+  TRANSIENT_LOCAL in both modes (for recording: nothing lost).
+- `/sim/markers`: RELIABLE / KEEP_LAST(1) / TRANSIENT_LOCAL, low rate (visualisation wants the
+  newest, also when it joins late).
+- `/clock`: RELIABLE / KEEP_LAST(100) / TRANSIENT_LOCAL, so a recorder has every tick; rclpy's
+  time source subscribes BEST_EFFORT / VOLATILE, which matches and gets no history.
 """
 from __future__ import annotations
 
@@ -65,7 +70,7 @@ def _profile(reliable: bool, depth: int) -> QoSProfile:
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST, depth=depth,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.VOLATILE)
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if reliable else DurabilityPolicy.VOLATILE)
 
 
 def sensor_qos(mode: str) -> QoSProfile:
@@ -75,7 +80,7 @@ def sensor_qos(mode: str) -> QoSProfile:
 
 def command_qos(mode: str) -> QoSProfile:
     """QoS of ``cmd``."""
-    return _profile(True, 100) if mode == "lockstep" else _profile(True, 5)
+    return _profile(True, 100) if mode == "lockstep" else _profile(True, 5)  # realtime: a late joiner gets 5
 
 
 def record_qos() -> QoSProfile:
@@ -90,4 +95,4 @@ def markers_qos() -> QoSProfile:
 
 def clock_qos() -> QoSProfile:
     """QoS of ``/clock``."""
-    return _profile(True, 1)
+    return _profile(True, 100)

@@ -153,10 +153,14 @@ def simulator_parameters(scenario: Scenario, participants: Sequence[str] | None 
     return _ros(params)
 
 
-def node_parameters(scenario: Scenario) -> dict[str, dict[str, ParameterValue]]:
-    """Parameters of every node of the run by fully qualified node name, the simulator last."""
+def node_parameters(scenario: Scenario, participants: Sequence[str] | None = None
+                    ) -> dict[str, dict[str, ParameterValue]]:
+    """Parameters of every node of the run by fully qualified node name, the simulator last.
+
+    :param participants: the simulator's extra lockstep participants (see :func:`simulator_parameters`).
+    """
     nodes = {agent_node_name(i): agent_parameters(scenario, i) for i in scenario.node_ids}
-    nodes[SIMULATOR_NODE] = simulator_parameters(scenario)
+    nodes[SIMULATOR_NODE] = simulator_parameters(scenario, participants)
     return nodes
 
 
@@ -190,18 +194,20 @@ def _represent_str(dumper: yaml.SafeDumper, value: str) -> yaml.Node:
 _Dumper.add_representer(str, _represent_str)
 
 
-def write_parameter_files(scenario: Scenario, run_dir: str | Path) -> dict[str, Path]:
+def write_parameter_files(scenario: Scenario, run_dir: str | Path,
+                          participants: Sequence[str] | None = None) -> dict[str, Path]:
     """One ``ros__parameters`` YAML file per node in ``run_dir/params``.
 
     Each file is ``{"/agent_3/controller": {"ros__parameters": {...}}}`` (or ``/sim/simulator``),
     for ``--ros-args --params-file``; names are nested (``gains: {k1: 3.0}``).
 
+    :param participants: the simulator's extra lockstep participants (see :func:`simulator_parameters`).
     :returns: node name -> file path (``agent_3_controller.yaml``, ``sim_simulator.yaml``).
     """
     folder = Path(run_dir) / "params"
     folder.mkdir(parents=True, exist_ok=True)
     written: dict[str, Path] = {}
-    for node, params in node_parameters(scenario).items():
+    for node, params in node_parameters(scenario, participants).items():
         path = folder / (node.strip("/").replace("/", "_") + ".yaml")
         document = {node: {"ros__parameters": nested(params)}}
         path.write_text(yaml.dump(document, Dumper=_Dumper, sort_keys=False, default_flow_style=None,

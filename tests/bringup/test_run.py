@@ -1,0 +1,186 @@
+"""`hetform run` end to end: the paper's claims from recorded ground truth, the live graph, faults.
+
+The convergence tests run every node in-process (the same nodes, one executor) to keep the
+suite fast; quickstart runs process per node, as `make demo` does for Example 1.
+"""
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rclpy.node import Node
+
+from hetform_bringup.cli import main as hetform
+from hetform_bringup.processes import process_exists
+from hetform_bringup.report import load_run
+from hetform_bringup.scenario import resolve
+from hetform_bringup.testing import wait_for
+
+pytestmark = pytest.mark.timeout(300)
+
+
+def rms_series(bag: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(t, RMS over followers of |e_i|) computed here from the recorded ground truth."""
+    run = load_run(bag)
+    e = run.error[:, run.followers, :2]
+    return run.t, np.sqrt(np.mean(np.sum(e * e, axis=2), axis=1))
+
+
+def test_example1_pentagram_converges_despite_the_link_breaks(tmp_path, domain_id, capsys):
+    code = hetform(["run", "example1_pentagram", "--in-process", "--run-dir", str(tmp_path / "run"),
+                    "--domain", str(domain_id), "--topics", "/sim/ground_truth", "/agent_6/status",
+                    "/agent_9/status"])
+    out = capsys.readouterr().out
+    assert code == 0, out
+    t, rms = rms_series(tmp_path / "run" / "bag")
+    assert t[-1] == pytest.approx(45.0) and len(t) == 4501  # every step recorded
+    assert np.all(rms[t >= 30.0] < 0.1), f"RMS {rms[t >= 30.0].max():.3f} m after 30 s"
+    assert rms[0] > 1.0  # it started far away: the test is not vacuous
+    # The breaks at 5 s: agents 6 and 9 drop a neighbour, renormalise and report DEGRADED.
+    run = load_run(tmp_path / "run" / "bag")
+    for agent in (6, 9):
+        stamps, modes = run.modes[agent]
+        assert np.all(modes[stamps > 5.1] == 2) and np.all(modes[stamps < 4.9] != 2)
+    assert "RMS formation error:" in out and "settling time" in out
+
+
+def test_example2_triangle_converges_by_35_s(tmp_path, domain_id, capsys):
+    code = hetform(["run", "example2_triangle", "--in-process", "--run-dir", str(tmp_path / "run"),
+                    "--domain", str(domain_id), "--topics", "/sim/ground_truth"])
+    assert code == 0, capsys.readouterr().out
+    t, rms = rms_series(tmp_path / "run" / "bag")
+    assert t[-1] == pytest.approx(60.0)
+    assert np.all(rms[t >= 35.0] < 0.1), f"RMS {rms[t >= 35.0].max():.3f} m after 35 s"
+
+
+def _launch(args: list[str], tmp_path: Path, domain_id: int) -> subprocess.Popen:
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
+    return subprocess.Popen([sys.executable, "-m", "hetform_bringup.cli", "run", *args, "--domain", str(domain_id),
+                             "--run-dir", str(tmp_path / "run")], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, cwd=tmp_path)
+
+
+def _children(pid: int) -> list[int]:
+    """Every descendant of ``pid`` (from /proc)."""
+    parents: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            parents.setdefault(ppid, []).append(int(entry.name))
+    out, todo = [], [pid]
+    while todo:
+        for child in parents.get(todo.pop(), []):
+            out.append(child)
+            todo.append(child)
+    return out
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+    except OSError:
+        return ""
+
+
+def test_quickstart_process_per_node(tmp_path, domain_id):
+    proc = _launch(["quickstart"], tmp_path, domain_id)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 0, out
+    t, rms = rms_series(tmp_path / "run" / "bag")
+    assert len(t) == 801 and rms[t >= 5.0].max() < 0.01
+    counts = {m.group(2): int(m.group(1)) for m in re.finditer(r"^\s+(\d+)\s+(/\S+)$", out, re.M)}
+    assert counts["/sim/ground_truth"] == 801
+    assert counts["/agent_1/cmd"] == counts["/agent_2/cmd"] == 800  # one answer per step, none lost
+    assert sorted(p.name for p in (tmp_path / "run" / "params").iterdir()) == [
+        "agent_1_controller.yaml", "agent_2_controller.yaml", "sim_simulator.yaml"]
+
+
+ALLOWED = {
+    1: {"/agent_1/motion", "/agent_1/neighbors/agent_0/relative_pose", "/agent_1/neighbors/agent_0/motion"},
+    2: {"/agent_2/motion", "/agent_2/neighbors/agent_1/relative_pose", "/agent_2/neighbors/agent_1/motion"},
+}
+
+
+def test_live_graph_premise_then_ctrl_c_leaves_no_child(tmp_path, domain_id, ros_context, executor):
+    """No follower subscribes to anything but its own motion, its neighbours' links and /clock."""
+    proc = _launch(["quickstart", "--duration", "600", "--no-record"], tmp_path, domain_id)
+    try:
+        probe = Node("probe", context=ros_context)
+        executor.add_node(probe)
+
+        def subscriptions(i: int) -> set[str]:
+            try:
+                return {name for name, _ in probe.get_subscriber_names_and_types_by_node("controller", f"/agent_{i}")}
+            except Exception:  # noqa: BLE001 - the node is not discovered yet
+                return set()
+
+        for i, allowed in ALLOWED.items():
+            assert wait_for(lambda: allowed <= subscriptions(i), 30), subscriptions(i)
+            extra = subscriptions(i) - allowed - {"/clock", "/parameter_events"}
+            assert extra == set(), f"agent {i} subscribes to {extra}"
+            assert "/clock" in subscriptions(i)
+        children = _children(proc.pid)
+        assert len(children) >= 3 and all(process_exists(c) for c in children)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130, out
+    assert "interrupted (SIGINT)" in out
+    assert wait_for(lambda: not any(process_exists(c) for c in children), 10), \
+        [(c, _cmdline(c)) for c in children if process_exists(c)]
+
+
+def test_a_killed_agent_is_reported_and_the_others_continue(tmp_path, domain_id, ros_context, executor):
+    from hetform_agent.topics import GROUND_TRUTH_TOPIC
+    from hetform_msgs.msg import GroundTruth
+
+    probe = Node("probe", context=ros_context)
+    latest = []
+    probe.create_subscription(GroundTruth, GROUND_TRUTH_TOPIC, lambda m: latest.append(m.header.stamp.sec), 10)
+    executor.add_node(probe)
+    proc = _launch(["quickstart", "--duration", "6"], tmp_path, domain_id)
+    try:
+        def agent_2() -> list[int]:
+            return [c for c in _children(proc.pid) if "--id 2 " in _cmdline(c) + " "]
+
+        assert wait_for(lambda: agent_2() and latest and latest[-1] >= 2, 60), "the run did not get under way"
+        os.kill(agent_2()[0], signal.SIGKILL)
+        out, _ = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 4, out
+    assert re.search(r"error: agent_2 died \(killed by SIGKILL\) at t = [\d.]+ s", out), out
+    counts = {m.group(2): int(m.group(1)) for m in re.finditer(r"^\s+(\d+)\s+(/\S+)$", out, re.M)}
+    assert counts["/agent_1/cmd"] == 600 and counts["/sim/ground_truth"] == 601  # the others went on
+    assert 200 <= counts["/agent_2/cmd"] < 600
+
+
+def test_bad_scenario_is_one_line_per_problem_and_exit_1(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(resolve("quickstart").read_text() + "\ntiming: {duration_s: -1}\n")
+    assert hetform(["run", str(bad), "--run-dir", str(tmp_path / "run")]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and err.strip()
+    assert not (tmp_path / "run").exists()
+
+
+def test_law_25_divergence_is_reported(tmp_path, domain_id, capsys):
+    """Design-notes 5: the paper's law (25) as written diverges; the run says so in one line."""
+    scenario = tmp_path / "paper_law.yaml"
+    scenario.write_text(resolve("example2_triangle").read_text() + "\nlinear_law: paper\n")
+    code = hetform(["run", str(scenario), "--in-process", "--duration", "5", "--no-record",
+                    "--run-dir", str(tmp_path / "run"), "--domain", str(domain_id)])
+    out = capsys.readouterr().out
+    assert code == 3, out
+    assert re.search(r"error: diverged: agent \d+ at t = \d+\.\d{3} s", out), out
