@@ -53,9 +53,11 @@ $(VENV)/.stamp-packages: $(VENV)/.stamp-msgs $(foreach p,$(PYPKGS),$(p)/setup.py
 test: setup
 	$(PY) -m pytest $(PYTEST_ARGS)
 
+# The main job: Example 1 of the paper, one process per node, lockstep, recorded into runs/
+# with its plots and summary.
 demo: setup
 	$(VENV)/bin/hetform --version
-	$(VENV)/bin/hetform --help
+	$(VENV)/bin/hetform run example1_pentagram --plots
 
 clean:
 	rm -rf $(BUILD) runs .pytest_cache

@@ -475,17 +475,20 @@ class AgentNode(Node):
         self._last_output: ControlOutput | None = None
         self._answers: dict[int, Any] = {}
         self._core_rejected = 0
-        self._cmd_pub = self.create_publisher(ControlInput, "cmd", topics.command_qos(setup.mode))
-        self._status_pub = self.create_publisher(FormationStatus, "status", topics.record_qos())
-        qos = topics.sensor_qos(setup.mode)
-        self.create_subscription(BodyMotion, topics.motion_topic(agent_id), self._on_own_motion, qos)
+        self._cmd_pub = self.create_publisher(ControlInput, "cmd", topics.command_qos(setup.mode),
+                                              event_callbacks=topics.NO_PUBLISHER_EVENTS)
+        self._status_pub = self.create_publisher(FormationStatus, "status", topics.record_qos(),
+                                                 event_callbacks=topics.NO_PUBLISHER_EVENTS)
+        qos, quiet = topics.sensor_qos(setup.mode), topics.NO_SUBSCRIPTION_EVENTS
+        self.create_subscription(BodyMotion, topics.motion_topic(agent_id), self._on_own_motion, qos,
+                                 event_callbacks=quiet)
         for j in setup.neighbour_ids:
             self.create_subscription(RelativePose, topics.relative_pose_topic(agent_id, j),
-                                     lambda msg, j=j: self._on_relative_pose(j, msg), qos)
+                                     lambda msg, j=j: self._on_relative_pose(j, msg), qos, event_callbacks=quiet)
             self.create_subscription(BodyMotion, topics.neighbour_motion_topic(agent_id, j),
-                                     lambda msg, j=j: self._on_neighbour_motion(j, msg), qos)
+                                     lambda msg, j=j: self._on_neighbour_motion(j, msg), qos, event_callbacks=quiet)
         if setup.path is not None:
-            self.create_subscription(PointStamped, topics.GNSS_TOPIC, self._on_gnss, qos)
+            self.create_subscription(PointStamped, topics.GNSS_TOPIC, self._on_gnss, qos, event_callbacks=quiet)
         if not lockstep:
             self.create_timer(1.0 / setup.control_rate_hz, self._on_timer)
         self.get_logger().info(

@@ -20,9 +20,16 @@ QoS per topic, and why:
 """
 from __future__ import annotations
 
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 MODES = ("lockstep", "realtime")
+
+NO_PUBLISHER_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
+NO_SUBSCRIPTION_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
+"""Per-step topics skip rclpy's default QoS-event handlers: each adds waitables that the executor
+rebuilds into its wait set on every wake-up, about a third of a lockstep step's cost. Every
+endpoint of a run uses the QoS of this module, so an incompatibility cannot arise."""
 
 
 def agent_namespace(agent_id: int) -> str:

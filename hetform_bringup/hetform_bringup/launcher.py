@@ -249,14 +249,17 @@ def _watch_node(context, watch: GroundTruthWatch):
     from rclpy.node import Node
 
     from builtin_interfaces.msg import Time
-    from hetform_agent.topics import GROUND_TRUTH_TOPIC, progress_topic, record_qos
+    from hetform_agent.topics import (GROUND_TRUTH_TOPIC, NO_PUBLISHER_EVENTS, NO_SUBSCRIPTION_EVENTS,
+                                      progress_topic, record_qos)
     from hetform_msgs.msg import GroundTruth
     from rosgraph_msgs.msg import Clock as ClockMsg
 
     node = Node(LAUNCHER_PARTICIPANT, namespace="/hetform", context=context)
-    progress = node.create_publisher(ClockMsg, progress_topic(LAUNCHER_PARTICIPANT), record_qos())
+    progress = node.create_publisher(ClockMsg, progress_topic(LAUNCHER_PARTICIPANT), record_qos(),
+                                     event_callbacks=NO_PUBLISHER_EVENTS)
     watch.report_progress = lambda stamp: progress.publish(ClockMsg(clock=stamp))
-    subscription = node.create_subscription(GroundTruth, GROUND_TRUTH_TOPIC, watch.on_ground_truth, record_qos())
+    subscription = node.create_subscription(GroundTruth, GROUND_TRUTH_TOPIC, watch.on_ground_truth, record_qos(),
+                                            event_callbacks=NO_SUBSCRIPTION_EVENTS)
 
     def announce() -> None:
         # Ready once the ground truth is matched: the simulator starts only after this.

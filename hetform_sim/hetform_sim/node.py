@@ -44,7 +44,6 @@ from typing import Any, Callable
 import rclpy
 from geometry_msgs.msg import PointStamped
 from rclpy.clock import Clock, ClockType
-from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
@@ -83,8 +82,6 @@ _REJECT_LOG_S = 1.0
 
 # The default QoS-event handlers are waitables rebuilt into every wait set; on the per-step
 # topics they cost a third of the step rate, and all QoS comes from hetform_agent.topics anyway.
-_NO_PUB_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
-_NO_SUB_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
 
 
 class Phase(enum.Enum):
@@ -111,9 +108,9 @@ class _LinkOut:
 
     def __init__(self, node: Node, source: int, target: int, qos: QoSProfile) -> None:
         self.pose_pub = node.create_publisher(RelativePose, topics.relative_pose_topic(target, source), qos,
-                                              event_callbacks=_NO_PUB_EVENTS)
+                                              event_callbacks=topics.NO_PUBLISHER_EVENTS)
         self.motion_pub = node.create_publisher(BodyMotion, topics.neighbour_motion_topic(target, source), qos,
-                                                event_callbacks=_NO_PUB_EVENTS)
+                                                event_callbacks=topics.NO_PUBLISHER_EVENTS)
         self.pose_msg = relative_pose_message(target, source)
         self.motion_msg = motion_message(source)
 
@@ -187,7 +184,7 @@ class SimulatorNode(Node):
         self._clock_pub = self.create_publisher(ClockMsg, topics.CLOCK_TOPIC, topics.clock_qos())
         self._clock_msg = clock_message()
         self._truth_pub = self.create_publisher(GroundTruth, topics.GROUND_TRUTH_TOPIC, topics.record_qos(),
-                                                event_callbacks=_NO_PUB_EVENTS)
+                                                event_callbacks=topics.NO_PUBLISHER_EVENTS)
         self._truth_msg = ground_truth_message(world.ground_truth())
         self._markers_every = self.settings.markers_every
         self._markers_pub = (self.create_publisher(MarkerArray, topics.MARKERS_TOPIC, topics.markers_qos())
@@ -195,15 +192,15 @@ class SimulatorNode(Node):
         self._links = {(e.source, e.target): _LinkOut(self, e.source, e.target, sensor_qos)
                        for e in world.config.edges}
         self._motion_out = {i: (self.create_publisher(BodyMotion, topics.motion_topic(i), sensor_qos,
-                                                      event_callbacks=_NO_PUB_EVENTS), motion_message(i))
+                                                      event_callbacks=topics.NO_PUBLISHER_EVENTS), motion_message(i))
                             for i in world.agent_ids}
         self._gnss_out: tuple[Any, PointStamped] | None = None
         if LEADER_ID in world.agent_ids:
             self._gnss_out = (self.create_publisher(PointStamped, topics.GNSS_TOPIC, sensor_qos,
-                                                    event_callbacks=_NO_PUB_EVENTS), gnss_message())
+                                                    event_callbacks=topics.NO_PUBLISHER_EVENTS), gnss_message())
         cmd_qos = topics.command_qos(mode)
         self._cmd_subs = {i: self.create_subscription(ControlInput, topics.cmd_topic(i), self._cmd_callback(i),
-                                                      cmd_qos, event_callbacks=_NO_SUB_EVENTS)
+                                                      cmd_qos, event_callbacks=topics.NO_SUBSCRIPTION_EVENTS)
                           for i in world.agent_ids}
         self._progress_subs = {name: self.create_subscription(ClockMsg, topics.progress_topic(name),
                                                               self._progress_callback(name), topics.record_qos())

@@ -1,0 +1,81 @@
+"""Real-time factor of a scenario: process per node, in-process, and the same maths without ROS.
+
+    .venv/bin/python bench/run_rtf.py [SCENARIO] [--duration S] [--record] [--profile]
+
+Prints one line per mode (simulated seconds per wall second, from the first to the last step)
+and, with --profile, the top functions of an in-process run by cumulative time, which shows
+where the time goes (rclpy's executor vs the controller and world maths). Recording is off
+unless --record: the figure is then the graph's own speed.
+"""
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import os
+import pstats
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from hetform_bringup.plain_loop import run_scenario
+from hetform_bringup.scenario import load, resolve
+
+
+def hetform_run(scenario: str, duration: float | None, in_process: bool, record: bool, domain: int) -> float:
+    """RTF of one `hetform run` (parsed from its summary line)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = [sys.executable, "-m", "hetform_bringup.cli", "run", scenario, "--run-dir", f"{tmp}/run",
+                "--domain", str(domain)]
+        argv += ["--in-process"] if in_process else []
+        argv += [] if record else ["--no-record"]
+        argv += [] if duration is None else ["--duration", str(duration)]
+        out = subprocess.run(argv, capture_output=True, text=True, check=False).stdout
+    for line in out.splitlines():
+        if line.startswith("real-time factor:"):
+            return float(line.split(":")[1].split("x")[0])
+    raise SystemExit(f"no summary from hetform run:\n{out}")
+
+
+def profile_in_process(scenario: str, duration: float, domain: int) -> str:
+    """Top of the cumulative profile of an in-process run."""
+    from hetform_bringup.cli import main
+    profiler = cProfile.Profile()
+    with tempfile.TemporaryDirectory() as tmp:
+        profiler.enable()
+        main(["run", scenario, "--in-process", "--no-record", "--duration", str(duration), "--run-dir",
+              f"{tmp}/run", "--domain", str(domain)])
+        profiler.disable()
+    text = io.StringIO()
+    pstats.Stats(profiler, stream=text).sort_stats("tottime").print_stats(25)
+    return text.getvalue()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", nargs="?", default="example1_pentagram")
+    parser.add_argument("--duration", type=float, help="simulated seconds (default: the scenario's)")
+    parser.add_argument("--record", action="store_true", help="record the ROS runs too")
+    parser.add_argument("--profile", action="store_true", help="profile an in-process run of 10 s")
+    parser.add_argument("--domain", type=int, default=90)
+    args = parser.parse_args()
+    scenario = load(resolve(args.scenario))
+    print(f"{args.scenario}: {len(scenario.node_ids)} agent nodes, {scenario.timing.control_rate_hz:g} Hz lockstep, "
+          f"{args.duration or scenario.timing.duration_s:g} s simulated, recording {'on' if args.record else 'off'}, "
+          f"{os.cpu_count()} cores")
+    start = time.perf_counter()
+    result = run_scenario(scenario, duration_s=args.duration)
+    print(f"  without ROS (same maths, one loop): RTF {result.t[-1] / result.wall_s:6.2f}x")
+    print(f"  in-process (one executor)        : RTF "
+          f"{hetform_run(args.scenario, args.duration, True, args.record, args.domain):6.2f}x")
+    print(f"  process per node                 : RTF "
+          f"{hetform_run(args.scenario, args.duration, False, args.record, args.domain + 1):6.2f}x")
+    print(f"  (benchmark wall time {time.perf_counter() - start:.0f} s)")
+    if args.profile:
+        print(profile_in_process(args.scenario, 10.0, args.domain + 2))
+
+
+if __name__ == "__main__":
+    main()
