@@ -382,19 +382,19 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print) -> int:
     """Run the simulator, every agent and the recorder on one executor in this process."""
     import rclpy
     from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
 
+    from hetform_agent.executors import make_executor
     from hetform_agent.node import AgentNode
     from hetform_sim.node import SimulatorNode
 
     from .params import agent_parameters, simulator_parameters
-    from .recorder import RecorderNode, _drain as drain
+    from .recorder import RecorderNode, drain
 
     scenario = plan.scenario
     context = Context()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     rclpy.init(context=context, domain_id=plan.domain_id)
-    executor = SingleThreadedExecutor(context=context)
+    executor = make_executor(scenario.timing.mode, context, message_info=plan.bag is not None)
     watch = GroundTruthWatch()
     nodes = [_watch_node(context, watch)]
     code = EXIT_OK
