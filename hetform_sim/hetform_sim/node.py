@@ -44,7 +44,7 @@ from typing import Any, Callable
 import rclpy
 from geometry_msgs.msg import PointStamped
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -54,7 +54,6 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from visualization_msgs.msg import MarkerArray
 
 from hetform_agent import topics
-from hetform_agent.executors import make_executor
 from hetform_msgs.msg import BodyMotion, ControlInput, GroundTruth, RelativePose
 
 from .lockstep import AnswerBook, ProgressGate
@@ -484,7 +483,7 @@ def main(args: list[str] | None = None) -> int:
         print(f"hetform_sim: {err}", file=sys.stderr)
         rclpy.try_shutdown()
         return EXIT_BAD_PARAMETERS
-    executor = make_executor(node.settings.mode)
+    executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         executor.spin_until_future_complete(node.done)

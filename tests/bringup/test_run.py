@@ -5,6 +5,7 @@ suite fast; quickstart runs process per node, as `make demo` does for Example 1.
 """
 from __future__ import annotations
 
+import json
 import os
 import re
 import signal
@@ -15,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from rclpy.node import Node
 
 from hetform_bringup.cli import main as hetform
@@ -103,6 +105,20 @@ def test_quickstart_process_per_node(tmp_path, domain_id):
     assert counts["/agent_1/cmd"] == counts["/agent_2/cmd"] == 800  # one answer per step, none lost
     assert sorted(p.name for p in (tmp_path / "run" / "params").iterdir()) == [
         "agent_1_controller.yaml", "agent_2_controller.yaml", "sim_simulator.yaml"]
+    # report and plot compute from the recorded ground truth: compare with the computation above
+    report = subprocess.run([sys.executable, "-m", "hetform_bringup.cli", "report", str(tmp_path / "run" / "bag"),
+                             "--json"], capture_output=True, text=True, check=True)
+    numbers = json.loads(report.stdout)
+    for checkpoint in numbers["rms_at"]:
+        assert checkpoint["rms_m"] == pytest.approx(rms[np.argmin(np.abs(t - checkpoint["t_s"]))], rel=1e-9)
+    assert numbers["settling"]["time_s"] == pytest.approx(t[np.flatnonzero(rms >= 0.1)[-1] + 1])
+    assert numbers["final_rms_m"] == pytest.approx(rms[-1], rel=1e-9)
+    plots = subprocess.run([sys.executable, "-m", "hetform_bringup.cli", "plot", str(tmp_path / "run" / "bag"),
+                            "--out", str(tmp_path / "plots")], capture_output=True, text=True)
+    assert plots.returncode == 0, plots.stderr
+    for name in ("trajectories.png", "rms_error.png", "agent_error.png"):
+        png = (tmp_path / "plots" / name).read_bytes()
+        assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
 
 
 ALLOWED = {
@@ -112,8 +128,9 @@ ALLOWED = {
 
 
 def test_live_graph_premise_then_ctrl_c_leaves_no_child(tmp_path, domain_id, ros_context, executor):
-    """No follower subscribes to anything but its own motion, its neighbours' links and /clock."""
-    proc = _launch(["quickstart", "--duration", "600", "--no-record"], tmp_path, domain_id)
+    """No follower subscribes to anything but its own motion, its neighbours' links and /clock;
+    Ctrl-C then stops every process and leaves a finalised bag whose counts match its messages."""
+    proc = _launch(["quickstart", "--duration", "600"], tmp_path, domain_id)
     try:
         probe = Node("probe", context=ros_context)
         executor.add_node(probe)
@@ -138,6 +155,14 @@ def test_live_graph_premise_then_ctrl_c_leaves_no_child(tmp_path, domain_id, ros
     assert "interrupted (SIGINT)" in out
     assert wait_for(lambda: not any(process_exists(c) for c in children), 10), \
         [(c, _cmdline(c)) for c in children if process_exists(c)]
+    from rosbags.highlevel import AnyReader
+    metadata = yaml.safe_load((tmp_path / "run" / "bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    with AnyReader([tmp_path / "run" / "bag"]) as reader:
+        read = {}
+        for connection, _, _ in reader.messages():
+            read[connection.topic] = read.get(connection.topic, 0) + 1
+    listed = {e["topic_metadata"]["name"]: e["message_count"] for e in metadata["topics_with_message_count"]}
+    assert read == {topic: n for topic, n in listed.items() if n} and read["/sim/ground_truth"] > 10
 
 
 def test_a_killed_agent_is_reported_and_the_others_continue(tmp_path, domain_id, ros_context, executor):
