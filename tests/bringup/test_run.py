@@ -35,11 +35,11 @@ def rms_series(bag: Path) -> tuple[np.ndarray, np.ndarray]:
     return run.t, np.sqrt(np.mean(np.sum(e * e, axis=2), axis=1))
 
 
-def test_example1_pentagram_converges_despite_the_link_breaks(tmp_path, domain_id, capsys):
+def test_example1_pentagram_converges_despite_the_link_breaks(tmp_path, domain_id, capfd):
     code = hetform(["run", "example1_pentagram", "--in-process", "--run-dir", str(tmp_path / "run"),
                     "--domain", str(domain_id), "--topics", "/sim/ground_truth", "/agent_6/status",
                     "/agent_9/status"])
-    out = capsys.readouterr().out
+    out = capfd.readouterr().out
     assert code == 0, out
     t, rms = rms_series(tmp_path / "run" / "bag")
     assert t[-1] == pytest.approx(45.0) and len(t) == 4501  # every step recorded
@@ -53,10 +53,10 @@ def test_example1_pentagram_converges_despite_the_link_breaks(tmp_path, domain_i
     assert "RMS formation error:" in out and "settling time" in out
 
 
-def test_example2_triangle_converges_by_35_s(tmp_path, domain_id, capsys):
+def test_example2_triangle_converges_by_35_s(tmp_path, domain_id, capfd):
     code = hetform(["run", "example2_triangle", "--in-process", "--run-dir", str(tmp_path / "run"),
                     "--domain", str(domain_id), "--topics", "/sim/ground_truth"])
-    assert code == 0, capsys.readouterr().out
+    assert code == 0, capfd.readouterr().out
     t, rms = rms_series(tmp_path / "run" / "bag")
     assert t[-1] == pytest.approx(60.0)
     assert np.all(rms[t >= 35.0] < 0.1), f"RMS {rms[t >= 35.0].max():.3f} m after 35 s"
@@ -130,9 +130,14 @@ ALLOWED = {
 def test_live_graph_premise_then_ctrl_c_leaves_no_child(tmp_path, domain_id, ros_context, executor):
     """No follower subscribes to anything but its own motion, its neighbours' links and /clock;
     Ctrl-C then stops every process and leaves a finalised bag whose counts match its messages."""
+    from hetform_agent.topics import GROUND_TRUTH_TOPIC
+    from hetform_msgs.msg import GroundTruth
+
     proc = _launch(["quickstart", "--duration", "600"], tmp_path, domain_id)
     try:
         probe = Node("probe", context=ros_context)
+        latest = []
+        probe.create_subscription(GroundTruth, GROUND_TRUTH_TOPIC, lambda m: latest.append(m.header.stamp.sec), 10)
         executor.add_node(probe)
 
         def subscriptions(i: int) -> set[str]:
@@ -148,6 +153,7 @@ def test_live_graph_premise_then_ctrl_c_leaves_no_child(tmp_path, domain_id, ros
             assert "/clock" in subscriptions(i)
         children = _children(proc.pid)
         assert len(children) >= 3 and all(process_exists(c) for c in children)
+        assert wait_for(lambda: latest and latest[-1] >= 1, 60), "the run did not get under way"
     finally:
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=60)
@@ -191,21 +197,21 @@ def test_a_killed_agent_is_reported_and_the_others_continue(tmp_path, domain_id,
     assert 200 <= counts["/agent_2/cmd"] < 600
 
 
-def test_bad_scenario_is_one_line_per_problem_and_exit_1(tmp_path, capsys):
+def test_bad_scenario_is_one_line_per_problem_and_exit_1(tmp_path, capfd):
     bad = tmp_path / "bad.yaml"
     bad.write_text(resolve("quickstart").read_text() + "\ntiming: {duration_s: -1}\n")
     assert hetform(["run", str(bad), "--run-dir", str(tmp_path / "run")]) == 1
-    err = capsys.readouterr().err
+    err = capfd.readouterr().err
     assert "Traceback" not in err and err.strip()
     assert not (tmp_path / "run").exists()
 
 
-def test_law_25_divergence_is_reported(tmp_path, domain_id, capsys):
+def test_law_25_divergence_is_reported(tmp_path, domain_id, capfd):
     """Design-notes 5: the paper's law (25) as written diverges; the run says so in one line."""
     scenario = tmp_path / "paper_law.yaml"
     scenario.write_text(resolve("example2_triangle").read_text() + "\nlinear_law: paper\n")
     code = hetform(["run", str(scenario), "--in-process", "--duration", "5", "--no-record",
                     "--run-dir", str(tmp_path / "run"), "--domain", str(domain_id)])
-    out = capsys.readouterr().out
+    out = capfd.readouterr().out
     assert code == 3, out
     assert re.search(r"error: diverged: agent \d+ at t = \d+\.\d{3} s", out), out
