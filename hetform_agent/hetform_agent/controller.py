@@ -1,10 +1,22 @@
 """FormationController: one control step of agent i, composed from the pure pieces.
 
 Order of a step at sample t_k (own motion and the neighbours' samples):
-link bookkeeping -> fusion, Eq. (6) -> feasible heading over [t_k-1, t_k], ODE (7) ->
+link bookkeeping -> optional low-pass on the neighbours' accelerations -> fusion, Eq. (6) ->
+feasible heading over [t_k-1, t_k], ODE (7) (optionally with the heading corrector) ->
 u2, Eq. (21), and tau2, Eq. (13) -> Psi, Eq. (15) (with the nominal vdot_y = f_y + a_y tau2) ->
 s, Eq. (22), and u1 (Remark 3, or Eq. (25) with the Remark 3 branch when |omega| < omega_min)
 -> tau1, Eq. (12) -> physical inputs -> optional actuator limits.
+
+Sampling options (design-notes section 7; :func:`controller_preset` names three sets):
+``switching`` ``tanh`` (the paper's tanh(./phi)) or ``implicit`` (projected, deadbeat inside
+the layer, or with a horizon of ``implicit_periods`` periods; in u2 and the Remark 3 u1, law
+(25) keeps tanh(s/phi)); ``disturbance_estimate``
+(a one-step estimate of delta_x and delta_omega subtracted from u1 and u2, with an optional
+low-pass ``estimate_lowpass_s`` and anti-windup: it is computed from the inputs actually
+applied after the actuator limits; held for one sample after a link change, restarted with
+the feasible trajectory); ``heading_corrector`` (pbar'' interpolated linearly over each period
+of ODE (7)); ``accel_lowpass_s`` (low-pass on the neighbours' accelerations, their velocities
+blended complementarily, for noisy sensors).
 
 Modes (FormationStatus.mode): NOMINAL; HYBRID when law (25)'s Remark 3 branch is active;
 DEGRADED when a configured neighbour is not in use (dropped after its link timeout, or never
@@ -30,17 +42,36 @@ from typing import Mapping, Protocol
 from . import paths
 from .error_transform import error_z, psi
 from .feasible_heading import OMEGABAR_MAX_RAD_S, VBAR_X_FLOOR_MPS, FeasibleHeading, HeadingState
+from .acceleration_filter import AccelerationLowPass
+from .disturbance_estimate import DisturbanceEstimate
 from .feedback_transformation import tau1_surge, tau2_yaw
 from .filters import FilteredDerivative
 from .laws import sat, sliding_variable, u1_remark3, u1_sliding, u2_angular
 from .neighbours import FusionTerm, LinkBook, NeighbourSample, OwnMotion, fuse
 from .paths import wrap_angle
+from .switching import SWITCHING_KINDS
 from .vehicles import Vehicle
 
 Vec2 = tuple[float, float]
 REFERENCE_ID = 0
 """Neighbour id of the leader's virtual reference point."""
 LINEAR_LAWS = ("remark3", "paper")
+CONTROLLER_PRESETS: dict[str, dict[str, object]] = {
+    "paper": {"switching": "tanh", "disturbance_estimate": False, "estimate_lowpass_s": 0.0,
+              "heading_corrector": False, "accel_lowpass_s": 0.0, "implicit_periods": 1.0},
+    "precise": {"switching": "implicit", "disturbance_estimate": True, "estimate_lowpass_s": 0.0,
+                "heading_corrector": True, "accel_lowpass_s": 0.0, "implicit_periods": 1.0},
+    "robust": {"switching": "implicit", "disturbance_estimate": True, "estimate_lowpass_s": 0.1,
+               "heading_corrector": True, "accel_lowpass_s": 0.1, "implicit_periods": 4.0},
+}
+"""The sampling options of :class:`ControllerConfig` by preset name (see :func:`controller_preset`)."""
+DEFAULT_PRESET = "robust"
+"""The preset the node and the scenarios use when none is given (bench/accuracy.py): within 1.5 mm
+(Example 1) and 3 mm (Example 2) of ``precise`` with exact sensors, better than ``paper``
+everywhere, and the only one that keeps centimetres under sensor noise (``precise``: metres);
+behind the drifting PVTOL leader of example2_pvtol_leader ``precise`` diverges. The field
+defaults of :class:`ControllerConfig` stay the paper's form."""
+_FLAGS = ("disturbance_estimate", "heading_corrector")
 
 
 class Mode(enum.IntEnum):
@@ -81,6 +112,11 @@ class ControllerConfig:
     actuator_min/max: physical input limits (Vehicle.actuator_names order), None = none.
     max_substep_s: RK4 substep of the heading ODE. vbar_x_floor_mps, omegabar_max_rad_s:
     guards of the first-order heading ODE.
+    Sampling options (module docstring, design-notes section 7): switching ('tanh' | 'implicit';
+    phi is unused by 'implicit', whose layer is k h), disturbance_estimate (bool),
+    estimate_lowpass_s [s] (>= 0, 0 = none), heading_corrector (bool), accel_lowpass_s [s]
+    (>= 0, 0 = none), implicit_periods (>= 1, the implicit term's horizon in control periods,
+    1 = deadbeat). The defaults are the paper's form (preset ``paper``).
     """
 
     neighbours: Mapping[int, tuple[float, OffsetLike]]
@@ -99,6 +135,12 @@ class ControllerConfig:
     derivative_tau_s: float | None = None
     vbar_x_floor_mps: float = VBAR_X_FLOOR_MPS
     omegabar_max_rad_s: float = OMEGABAR_MAX_RAD_S
+    switching: str = "tanh"
+    disturbance_estimate: bool = False
+    estimate_lowpass_s: float = 0.0
+    heading_corrector: bool = False
+    accel_lowpass_s: float = 0.0
+    implicit_periods: float = 1.0
 
     def __post_init__(self) -> None:
         if not self.neighbours:
@@ -110,7 +152,7 @@ class ControllerConfig:
                 raise ControllerConfigError(f"offset of neighbour {j} has no evaluate(t)")
         numbers = {f.name: getattr(self, f.name) for f in fields(self)
                    if f.name not in ("neighbours", "linear_law", "actuator_min", "actuator_max",
-                                     "derivative_tau_s")}
+                                     "derivative_tau_s", "switching") + _FLAGS}
         for name, value in numbers.items():
             if isinstance(value, bool) or not isinstance(value, numbers_abc.Real) or not math.isfinite(value):
                 raise ControllerConfigError(f"{name} must be a finite number, got {value!r}")
@@ -122,6 +164,17 @@ class ControllerConfig:
                 raise ControllerConfigError(f"{name} must be > 0, got {numbers[name]!r}")
         if self.omega_min < 0.0 or self.link_timeout_s < 0.0:
             raise ControllerConfigError("omega_min and link_timeout_s must be >= 0")
+        for name in ("estimate_lowpass_s", "accel_lowpass_s"):
+            if numbers[name] < 0.0:
+                raise ControllerConfigError(f"{name} must be >= 0, got {numbers[name]!r}")
+        if not self.implicit_periods >= 1.0:
+            raise ControllerConfigError(f"implicit_periods must be >= 1, got {self.implicit_periods!r}")
+        for name in _FLAGS:
+            if not isinstance(getattr(self, name), bool):
+                raise ControllerConfigError(f"{name} must be true or false, got {getattr(self, name)!r}")
+        if self.switching not in SWITCHING_KINDS:
+            raise ControllerConfigError(
+                f"switching must be one of {', '.join(SWITCHING_KINDS)}, got {self.switching!r}")
         if self.derivative_tau_s is not None and not (math.isfinite(self.derivative_tau_s)
                                                       and self.derivative_tau_s >= 0.0):
             raise ControllerConfigError(f"derivative_tau_s must be >= 0, got {self.derivative_tau_s!r}")
@@ -183,8 +236,14 @@ class FormationController:
         self._offsets = {int(j): (float(w), offset) for j, (w, offset) in config.neighbours.items()}
         self._links = LinkBook(self._offsets, config.link_timeout_s)
         self._heading = FeasibleHeading(vehicle, config.max_substep_s, config.filter_tau_s,
-                                        config.vbar_x_floor_mps, config.omegabar_max_rad_s)
+                                        config.vbar_x_floor_mps, config.omegabar_max_rad_s,
+                                        config.heading_corrector)
         self._psi_rate = FilteredDerivative(config.filter_tau_s)
+        self._accelerations = AccelerationLowPass(config.accel_lowpass_s)
+        # One estimate per actuated channel of (14): z1 with u1 (delta_x), z3 with u2 (delta_omega).
+        self._estimates = ((DisturbanceEstimate(config.estimate_lowpass_s),
+                            DisturbanceEstimate(config.estimate_lowpass_s))
+                           if config.disturbance_estimate else None)
         self._heading_live = False
         self._t: float | None = None
 
@@ -214,8 +273,9 @@ class FormationController:
         self._t = own.t
         links = self._links.update(own, samples)
         vehicle, cfg = self.vehicle, self.config
+        in_use = self._accelerations.filter(links.samples, h) if cfg.accel_lowpass_s > 0.0 else links.samples
         f_x, f_y, f_omega = vehicle.generic_terms(own.v_x, own.v_y, own.omega, own.heading)
-        if not links.samples:
+        if not in_use:
             self._heading_live = False
             tau1 = -f_x - cfg.k1 * sat(own.v_x, cfg.phi)
             tau2 = (-f_omega - cfg.k2 * sat(own.omega, cfg.phi)) / vehicle.a_omega
@@ -223,24 +283,34 @@ class FormationController:
                                 math.nan, math.nan)
 
         terms = []
-        for j, sample in links.samples.items():
+        for j, sample in in_use.items():
             weight, offset = self._offsets[j]
             d, d_dot, d_ddot = offset.evaluate(own.t)
             terms.append(FusionTerm(weight, sample, d, d_dot, d_ddot))
         fusion = fuse(own.heading, terms)
+        estimates = self._estimates
         if not self._heading_live:
             heading = self._heading.initialise(fusion.pbar_dot, fusion.pbar_ddot, own.heading)
             self._psi_rate = FilteredDerivative(cfg.filter_tau_s)
+            if estimates is not None:
+                for estimate in estimates:
+                    estimate.reset()
             self._heading_live = True
         else:
             if links.changed:
                 self._heading.reset_derivative()
                 self._psi_rate.reset()
-            heading = self._heading.advance(h, fusion.pbar_dot, fusion.pbar_ddot)
+                if estimates is not None:
+                    for estimate in estimates:
+                        estimate.hold()
+            heading = self._heading.advance(h, fusion.pbar_dot, fusion.pbar_ddot, continuous=not links.changed)
 
         lam = cfg.lambda_
+        period = cfg.control_period_s
         z1, z2, z3 = error_z(own.v_x, own.v_y, own.omega, own.heading, fusion.e_b, heading, lam)
-        u2 = u2_angular(z3, cfg.k2, cfg.phi)
+        drift1 = own.omega * z2  # z1' = omega z2 + u1 + delta_x, Eq. (14)
+        dhat1, dhat3 = (estimates[0].update(z1, h), estimates[1].update(z3, h)) if estimates else (0.0, 0.0)
+        u2 = u2_angular(z3, cfg.k2, cfg.phi, cfg.switching, period, dhat3, cfg.implicit_periods)
         tau2 = tau2_yaw(f_omega, vehicle.a_omega, own.omega, heading, lam, u2)
         psi_value = psi(own.v_x, own.v_y, own.omega, own.heading, f_y + vehicle.a_y * tau2, heading, lam)
         s = sliding_variable(z1, z2, own.omega, psi_value, cfg.c)
@@ -251,12 +321,12 @@ class FormationController:
             psi_dot = self._psi_rate.update(psi_value, h)
             if abs(own.omega) >= cfg.omega_min:
                 u1 = u1_sliding(z1, z2, own.omega, psi_value, s, -own.domega * z1 + psi_dot,
-                                cfg.k1, cfg.c, cfg.phi)
+                                cfg.k1, cfg.c, cfg.phi, dhat1)
             else:
                 hybrid = True
-                u1 = u1_remark3(z1, cfg.k1, cfg.phi)
+                u1 = u1_remark3(z1, cfg.k1, cfg.phi, cfg.switching, drift1, period, dhat1, cfg.implicit_periods)
         else:
-            u1 = u1_remark3(z1, cfg.k1, cfg.phi)
+            u1 = u1_remark3(z1, cfg.k1, cfg.phi, cfg.switching, drift1, period, dhat1, cfg.implicit_periods)
         tau1 = tau1_surge(f_x, own.v_x, own.v_y, own.omega, own.heading, heading, lam, u1)
 
         if len(fusion.neighbours) < len(self._offsets):
@@ -266,8 +336,13 @@ class FormationController:
         c, s_h = math.cos(own.heading), math.sin(own.heading)
         e_x, e_y = fusion.e_b
         formation_error = (c * e_x - s_h * e_y, s_h * e_x + c * e_y, wrap_angle(own.heading - heading.thetabar))
-        return self._output(tau1, tau2, formation_error, (z1, z2, z3), s, mode, fusion.neighbours,
-                            fusion.weights, links.rejected, heading.thetabar, heading.omegabar)
+        out = self._output(tau1, tau2, formation_error, (z1, z2, z3), s, mode, fusion.neighbours,
+                           fusion.weights, links.rejected, heading.thetabar, heading.omegabar)
+        if estimates is not None:
+            # Anti-windup: the estimate must see the inputs the plant got, not the clipped-off excess.
+            estimates[0].applied(z1, drift1, u1 + (out.tau1 - tau1))
+            estimates[1].applied(z3, 0.0, u2 + vehicle.a_omega * (out.tau2 - tau2))
+        return out
 
     def _output(self, tau1: float, tau2: float, formation_error: tuple[float, float, float],
                 z: tuple[float, float, float], s: float, mode: Mode, neighbours: tuple[int, ...],
@@ -287,6 +362,28 @@ class FormationController:
                              weights, saturated, rejected, thetabar, omegabar)
 
 
+def controller_preset(name: str) -> dict[str, object]:
+    """The sampling options of a named preset, as :class:`ControllerConfig` keyword arguments.
+
+    ``paper``: the paper's form, tanh(./phi) with no estimate and no corrector (phi is a gain:
+    its rate-aware default is the scenario's, 0.05 at 100 Hz). ``precise``: deadbeat implicit
+    switching, one-step disturbance estimate and heading corrector (design-notes section 7),
+    which lower the sampled floor about tenfold with exact sensors. ``robust``: ``precise`` for
+    noisy sensors: the neighbours' accelerations low-passed (0.1 s), the estimate low-passed
+    (0.1 s) and the implicit horizon 4 periods, which keeps centimetres under the ``realistic``
+    sensor noise at a cost in the noise-free floor (bench/accuracy.py).
+
+    :param name: a key of :data:`CONTROLLER_PRESETS`.
+    :returns: a fresh dict of option fields.
+    :raises ControllerConfigError: for an unknown name.
+    """
+    try:
+        return dict(CONTROLLER_PRESETS[name])
+    except KeyError:
+        raise ControllerConfigError(
+            f"unknown controller preset {name!r} (known: {', '.join(CONTROLLER_PRESETS)})") from None
+
+
 def leader_sample(path: paths.Path, t: float, own_heading: float, gnss_xy: Vec2) -> NeighbourSample:
     """The leader's one neighbour, id 0: the virtual reference point of its path.
 
@@ -303,6 +400,7 @@ def leader_sample(path: paths.Path, t: float, own_heading: float, gnss_xy: Vec2)
 
 
 __all__ = [
-    "ControlOutput", "ControllerConfig", "ControllerConfigError", "ControllerInputError", "FormationController",
-    "LINEAR_LAWS", "Mode", "NeighbourSample", "OwnMotion", "REFERENCE_ID", "leader_sample",
+    "CONTROLLER_PRESETS", "DEFAULT_PRESET", "ControlOutput", "ControllerConfig", "ControllerConfigError",
+    "ControllerInputError", "FormationController", "LINEAR_LAWS", "Mode", "NeighbourSample", "OwnMotion",
+    "REFERENCE_ID", "controller_preset", "leader_sample",
 ]

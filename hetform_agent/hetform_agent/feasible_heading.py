@@ -18,11 +18,16 @@ Three cases (design-notes section 5):
 - a_y != 0 otherwise (PVTOL, coupled vessel): second order,
   omegabar' = (a_omega/a_y) [vbar_y' - f_y] + f_omega, state (thetabar, omegabar).
 
-Sampling: the ODE is integrated over each control period with RK4 substeps of at most
-``max_substep_s``, with pbar'' held at its value from the start of the period (zero-order hold)
-and pbar' advanced consistently from it (pbar'(t) = pbar'_k-1 + (t - t_k-1) pbar''_k-1). At the
-new sample the algebraic quantities (omegabar in the first-order cases, vbar, vbar') are
-evaluated with the new pbar', pbar''.
+Sampling: the ODE is integrated over each control period [t_k-1, t_k] at t_k, with RK4 substeps
+of at most ``max_substep_s``. By default pbar'' is held at its value from the start of the period
+(zero-order hold) and pbar' advanced consistently from it (pbar'(t) = pbar'_k-1 + (t - t_k-1)
+pbar''_k-1). The vessel's ODE is stiff (d omegabar / d thetabar about -23 1/s for Eq. (29)), so
+that hold leaves an O(h) bias in omegabar (about 4 mrad of heading at 100 Hz). The heading
+corrector (design-notes section 7.1, ``corrector=True``) interpolates pbar'' linearly between
+the two samples instead, pbar'(t) integrated from it, which makes the error O(h^2); it falls back
+to the hold on the first period after :meth:`FeasibleHeading.initialise` and when the caller
+says the inputs jumped (a link change). At the new sample the algebraic quantities (omegabar
+in the first-order cases, vbar, vbar') are evaluated with the new pbar', pbar''.
 """
 from __future__ import annotations
 
@@ -178,12 +183,15 @@ class FeasibleHeading:
     """
 
     def __init__(self, vehicle: Vehicle, max_substep_s: float = 1e-3, derivative_tau_s: float = 0.01,
-                 vbar_x_floor: float = VBAR_X_FLOOR_MPS, omegabar_max: float = OMEGABAR_MAX_RAD_S) -> None:
+                 vbar_x_floor: float = VBAR_X_FLOOR_MPS, omegabar_max: float = OMEGABAR_MAX_RAD_S,
+                 corrector: bool = False) -> None:
         """:param vehicle: the own vehicle model.
         :param max_substep_s: longest RK4 substep [s], > 0.
         :param derivative_tau_s: time constant of the omegabar' filter (first-order vessel) [s].
         :param vbar_x_floor: smallest |vbar_x| in the first-order divisor [m/s].
         :param omegabar_max: bound on |omegabar| [rad/s].
+        :param corrector: interpolate pbar'' linearly over each period (design-notes section 7.1)
+            instead of holding it.
         """
         if not max_substep_s > 0.0:
             raise HeadingModelError(f"max_substep_s must be > 0, got {max_substep_s!r}")
@@ -206,6 +214,8 @@ class FeasibleHeading:
         self._thetabar = 0.0
         self._omegabar = 0.0
         self._inputs: tuple[Vec2, Vec2] | None = None
+        self._corrector = bool(corrector)
+        self._interpolable = False
         self.state: HeadingState | None = None
 
     def _first_order_rate(self) -> Callable[[float, Vec2, Vec2], float]:
@@ -229,31 +239,39 @@ class FeasibleHeading:
         self._thetabar = initial_thetabar(pbar_dot, pbar_ddot, fallback_heading) if thetabar0 is None else thetabar0
         self._omegabar = 0.0
         self._omegabar_filter = FilteredDerivative(self._derivative_tau_s)
+        self._interpolable = False
         return self._evaluate(pbar_dot, pbar_ddot)
 
     def reset_derivative(self) -> None:
         """Re-seat the filtered omegabar' without a kick (call when the link set changes)."""
         self._omegabar_filter.reset()
 
-    def advance(self, h: float, pbar_dot: Vec2, pbar_ddot: Vec2) -> HeadingState:
+    def advance(self, h: float, pbar_dot: Vec2, pbar_ddot: Vec2, continuous: bool = True) -> HeadingState:
         """Integrate ODE (7) over the last period of length h and evaluate at the new sample.
 
         :param h: time since the previous sample [s]; h <= 0 only re-evaluates.
         :param pbar_dot: world pbar' at the new sample [m/s].
         :param pbar_ddot: world pbar'' at the new sample [m/s^2].
+        :param continuous: False when pbar'' jumped since the last sample (a link change): the
+            corrector then holds pbar'' over this period instead of interpolating.
         :returns: the feasible trajectory at the new sample.
         :raises HeadingModelError: before :meth:`initialise`.
         """
         if self._inputs is None:
             raise HeadingModelError("the feasible heading must be initialised before it is advanced")
         if h > 0.0:
-            pd0, pdd = self._inputs
+            pd0, pdd0 = self._inputs
+            if self._corrector and self._interpolable and continuous:
+                jerk = ((pbar_ddot[0] - pdd0[0]) / h, (pbar_ddot[1] - pdd0[1]) / h)
+            else:
+                jerk = (0.0, 0.0)
             n = max(1, math.ceil(h / self._max_substep_s - 1e-9))
             if self.order == 1:
-                self._thetabar = _rk4_first_order(self._rate, self._thetabar, pd0, pdd, h, n)
+                self._thetabar = _rk4_first_order(self._rate, self._thetabar, pd0, pdd0, jerk, h, n)
             else:
                 self._thetabar, self._omegabar = _rk4_second_order(
-                    self._vehicle, self._thetabar, self._omegabar, pd0, pdd, h, n, self._omegabar_max)
+                    self._vehicle, self._thetabar, self._omegabar, pd0, pdd0, jerk, h, n, self._omegabar_max)
+            self._interpolable = True
         return self._evaluate(pbar_dot, pbar_ddot, h)
 
     def _evaluate(self, pbar_dot: Vec2, pbar_ddot: Vec2, h: float = 0.0) -> HeadingState:
@@ -284,44 +302,49 @@ def _require_affine_in_omega(vehicle: Vehicle) -> None:
             f"{vehicle.kind}: a_y = 0 needs f_y affine in omega for the first-order heading ODE (7)")
 
 
-def _rk4_first_order(rate: Callable[[float, Vec2, Vec2], float], thetabar: float, pd0: Vec2, pdd: Vec2,
-                     h: float, n: int) -> float:
-    """n RK4 substeps of thetabar' = rate(thetabar, pbar'(t), pbar'') over h."""
+def _motion_at(pd0: Vec2, pdd0: Vec2, jerk: Vec2, t: float) -> tuple[Vec2, Vec2]:
+    """pbar'(t), pbar''(t) at t after the sample, with pbar'' = pdd0 + t jerk (jerk 0: hold)."""
+    ax, ay = pdd0[0] + t * jerk[0], pdd0[1] + t * jerk[1]
+    return ((pd0[0] + 0.5 * t * (pdd0[0] + ax), pd0[1] + 0.5 * t * (pdd0[1] + ay)), (ax, ay))
+
+
+def _rk4_first_order(rate: Callable[[float, Vec2, Vec2], float], thetabar: float, pd0: Vec2, pdd0: Vec2,
+                     jerk: Vec2, h: float, n: int) -> float:
+    """n RK4 substeps of thetabar' = rate(thetabar, pbar'(t), pbar''(t)) over h."""
     step = h / n
-    half = 0.5 * step
-    px, py = pd0
-    ax, ay = pdd
-    for _ in range(n):
-        mid = (px + half * ax, py + half * ay)
-        end = (px + step * ax, py + step * ay)
-        k1 = rate(thetabar, (px, py), pdd)
-        k2 = rate(thetabar + half * k1, mid, pdd)
-        k3 = rate(thetabar + half * k2, mid, pdd)
-        k4 = rate(thetabar + step * k3, end, pdd)
+    start = (pd0, pdd0)
+    for i in range(n):
+        t = i * step
+        mid = _motion_at(pd0, pdd0, jerk, t + 0.5 * step)
+        end = _motion_at(pd0, pdd0, jerk, t + step)
+        k1 = rate(thetabar, *start)
+        k2 = rate(thetabar + 0.5 * step * k1, *mid)
+        k3 = rate(thetabar + 0.5 * step * k2, *mid)
+        k4 = rate(thetabar + step * k3, *end)
         thetabar += step / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
-        px, py = end
+        start = end
     return thetabar
 
 
-def _rk4_second_order(vehicle: Vehicle, thetabar: float, omegabar: float, pd0: Vec2, pdd: Vec2,
+def _rk4_second_order(vehicle: Vehicle, thetabar: float, omegabar: float, pd0: Vec2, pdd0: Vec2, jerk: Vec2,
                       h: float, n: int, omegabar_max: float) -> tuple[float, float]:
     """n RK4 substeps of (thetabar, omegabar)' = (omegabar, ODE (7)) over h."""
     step = h / n
     half = 0.5 * step
-    px, py = pd0
-    ax, ay = pdd
     rate = omegabar_rate_second_order
-    for _ in range(n):
-        mid = (px + half * ax, py + half * ay)
-        end = (px + step * ax, py + step * ay)
-        l1 = rate(vehicle, thetabar, omegabar, (px, py), pdd)
+    start = (pd0, pdd0)
+    for i in range(n):
+        t = i * step
+        mid = _motion_at(pd0, pdd0, jerk, t + half)
+        end = _motion_at(pd0, pdd0, jerk, t + step)
+        l1 = rate(vehicle, thetabar, omegabar, *start)
         w2 = omegabar + half * l1
-        l2 = rate(vehicle, thetabar + half * omegabar, w2, mid, pdd)
+        l2 = rate(vehicle, thetabar + half * omegabar, w2, *mid)
         w3 = omegabar + half * l2
-        l3 = rate(vehicle, thetabar + half * w2, w3, mid, pdd)
+        l3 = rate(vehicle, thetabar + half * w2, w3, *mid)
         w4 = omegabar + step * l3
-        l4 = rate(vehicle, thetabar + step * w3, w4, end, pdd)
+        l4 = rate(vehicle, thetabar + step * w3, w4, *end)
         thetabar += step / 6.0 * (omegabar + 2.0 * (w2 + w3) + w4)
         omegabar = _clamp(omegabar + step / 6.0 * (l1 + 2.0 * (l2 + l3) + l4), omegabar_max)
-        px, py = end
+        start = end
     return thetabar, omegabar

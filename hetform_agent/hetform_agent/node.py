@@ -38,8 +38,8 @@ from rclpy.parameter import Parameter
 
 from . import topics
 from .controller import (
-    REFERENCE_ID, ControllerConfig, ControllerConfigError, ControlOutput, FormationController, Mode,
-    NeighbourSample, OwnMotion, leader_sample,
+    CONTROLLER_PRESETS, DEFAULT_PRESET, REFERENCE_ID, ControllerConfig, ControllerConfigError, ControlOutput,
+    FormationController, Mode, NeighbourSample, OwnMotion, controller_preset, leader_sample,
 )
 from .conversions import (
     Pose, body_motion, control_input, formation_status, gnss_xy, neighbour_sample, relative_pose, seconds,
@@ -286,7 +286,21 @@ _PARAMETERS: tuple[tuple[str, Parameter.Type, Any, str], ...] = (
     ("link_timeout_s", _T.DOUBLE, None, "hold time of a silent neighbour [s]; unset: 3 control periods"),
     ("limits.actuator_min", _T.DOUBLE_ARRAY, None, "lower physical input limits, 2 values or empty (none)"),
     ("limits.actuator_max", _T.DOUBLE_ARRAY, None, "upper physical input limits, 2 values or empty (none)"),
+    ("controller.preset", _T.STRING, DEFAULT_PRESET,
+     f"sampling options preset: {', '.join(CONTROLLER_PRESETS)}; the controller.* below override it"),
+    ("controller.switching", _T.STRING, None, "'tanh' (tanh(./phi), the paper's) or 'implicit'; unset: the preset's"),
+    ("controller.disturbance_estimate", _T.BOOL, None,
+     "one-step estimate of delta_x, delta_omega; unset: the preset's"),
+    ("controller.estimate_lowpass_s", _T.DOUBLE, None, "low-pass on the estimate [s], 0 = none; unset: the preset's"),
+    ("controller.heading_corrector", _T.BOOL, None, "pbar'' interpolated over ODE (7)'s period; unset: the preset's"),
+    ("controller.accel_lowpass_s", _T.DOUBLE, None,
+     "low-pass on the neighbours' accelerations [s], 0 = none; unset: the preset's"),
+    ("controller.implicit_periods", _T.DOUBLE, None,
+     "horizon of the implicit term in control periods, >= 1 (1: deadbeat); unset: the preset's"),
 )
+_CONTROLLER_OPTIONS = ("switching", "disturbance_estimate", "estimate_lowpass_s", "heading_corrector",
+                       "accel_lowpass_s", "implicit_periods")
+"""ControllerConfig fields set by ``controller.preset`` and overridable one by one as ``controller.<field>``."""
 _PATH_PARAMETERS: tuple[tuple[str, Parameter.Type, Any, str], ...] = (
     ("path.type", _T.STRING, "expression", "leader reference path: 'expression' or 'waypoints'"),
     ("path.x", _T.STRING, None, "expression path: x(t) [m]"),
@@ -295,7 +309,7 @@ _PATH_PARAMETERS: tuple[tuple[str, Parameter.Type, Any, str], ...] = (
     ("path.speed", _T.DOUBLE, None, "waypoint path: mean speed [m/s]"),
 )
 _DEFAULTS = {name: default for name, _, default, _ in (*_PARAMETERS, *_PATH_PARAMETERS) if default is not None}
-_CHECKED_PREFIXES = ("vehicle.", "gains.", "limits.", "path.")
+_CHECKED_PREFIXES = ("vehicle.", "gains.", "limits.", "path.", "controller.")
 """Parameter groups in which an undeclared name can only be a typo."""
 
 
@@ -392,12 +406,19 @@ def build_setup(agent_id: int, values: Mapping[str, Any]) -> AgentSetup:
     phi = values.get("gains.phi")
     timeout = values.get("link_timeout_s")
     try:
+        options = controller_preset(values["controller.preset"])
+    except ControllerConfigError as err:
+        raise AgentConfigError(f"controller.preset: {err}") from None
+    options.update({name: values[f"controller.{name}"] for name in _CONTROLLER_OPTIONS
+                    if values.get(f"controller.{name}") is not None})
+    try:
         config = ControllerConfig(
             neighbours=neighbours, lambda_=values["gains.lambda"], k1=values["gains.k1"], k2=values["gains.k2"],
             c=values["gains.c"], phi=max(_PHI_MIN, _PHI_PERIODS * period) if phi is None else phi,
             linear_law=values["linear_law"], omega_min=values["gains.omega_min"], control_period_s=period,
             link_timeout_s=_LINK_TIMEOUT_PERIODS * period if timeout is None else timeout,
-            actuator_min=_limit(values, "limits.actuator_min"), actuator_max=_limit(values, "limits.actuator_max"))
+            actuator_min=_limit(values, "limits.actuator_min"), actuator_max=_limit(values, "limits.actuator_max"),
+            **options)
     except ControllerConfigError as err:
         raise AgentConfigError(f"controller: {err}") from None
     return AgentSetup(agent_id, role, vehicle, config, path, mode, rate, neighbour_ids)

@@ -20,7 +20,9 @@ from typing import Any, Sequence
 
 import yaml
 
-from .scenario import LEADER_ID, Gains, PathSpec, Scenario, VehicleSpec
+from hetform_sim.world import SensorNoise
+
+from .scenario import LEADER_ID, NOISE_KEYS, ControllerSpec, Gains, PathSpec, Scenario, VehicleSpec
 
 ParameterValue = bool | int | float | str | list
 RECORDER_PARTICIPANT = "recorder"
@@ -67,6 +69,21 @@ def _gains(gains: Gains) -> dict[str, float]:
             "gains.omega_min": float(gains.omega_min)}
 
 
+def _controller(spec: ControllerSpec) -> dict[str, Any]:
+    """``controller.preset`` and the options the scenario sets over it (the node resolves the preset)."""
+    params: dict[str, Any] = {"controller.preset": spec.preset}
+    for key, value in spec.overrides:
+        params[f"controller.{key}"] = value if isinstance(value, (bool, str)) else float(value)
+    return params
+
+
+def _noise(prefix: str, noise: SensorNoise) -> dict[str, float]:
+    """``<prefix>noise.<std>`` for an agent with noisy sensors; nothing for exact ones."""
+    if not noise.active:
+        return {}
+    return {f"{prefix}noise.{key}": float(getattr(noise, key)) for key in NOISE_KEYS}
+
+
 def agent_parameters(scenario: Scenario, agent_id: int) -> dict[str, ParameterValue]:
     """Parameters of ``/agent_<id>/controller`` (flat, dotted names; empty values omitted).
 
@@ -77,16 +94,16 @@ def agent_parameters(scenario: Scenario, agent_id: int) -> dict[str, ParameterVa
     """
     leader = scenario.leader
     if agent_id == LEADER_ID:
-        if leader.vehicle is None or leader.gains is None:
+        if leader.vehicle is None or leader.gains is None or leader.controller is None:
             raise ParameterError("agent 0 is a virtual leader: it runs no controller node")
-        spec, gains = scenario.vehicle(leader.vehicle), leader.gains
+        spec, gains, controller = scenario.vehicle(leader.vehicle), leader.gains, leader.controller
         neighbors, weights, offsets_x, offsets_y = [], [], [], []
     else:
         try:
             agent = scenario.agent(agent_id)
         except KeyError:
             raise ParameterError(f"no agent {agent_id} in scenario {scenario.name}") from None
-        spec, gains = scenario.vehicle(agent.vehicle), agent.gains
+        spec, gains, controller = scenario.vehicle(agent.vehicle), agent.gains, agent.controller
         neighbors = [n.id for n in agent.neighbors]
         weights = [float(n.weight) for n in agent.neighbors]
         offsets_x = [n.offset.x for n in agent.neighbors]
@@ -98,6 +115,7 @@ def agent_parameters(scenario: Scenario, agent_id: int) -> dict[str, ParameterVa
     params.update({"neighbors": neighbors, "weights": weights, "offsets_x": offsets_x,
                    "offsets_y": offsets_y})
     params.update(_gains(gains))
+    params.update(_controller(controller))
     params.update({"linear_law": scenario.linear_law, "control_rate_hz": float(timing.control_rate_hz),
                    "mode": timing.mode, "link_timeout_s": float(timing.link_timeout_s)})
     if agent_id == LEADER_ID:
@@ -116,9 +134,9 @@ def simulator_parameters(scenario: Scenario, participants: Sequence[str] | None 
         participants = [RECORDER_PARTICIPANT] if scenario.record.enabled else []
     params: dict[str, Any] = {"agent_ids": list(scenario.ids), "leader.type": leader.type}
     params.update(_path(leader.path))
-    plants = [(LEADER_ID, leader.vehicle, leader.initial_pose, leader.disturbance)] + [
-        (a.id, a.vehicle, a.initial_pose, a.disturbance) for a in scenario.agents]
-    for agent_id, vehicle, pose, disturbance in plants:
+    plants = [(LEADER_ID, leader.vehicle, leader.initial_pose, leader.disturbance, leader.noise)] + [
+        (a.id, a.vehicle, a.initial_pose, a.disturbance, a.noise) for a in scenario.agents]
+    for agent_id, vehicle, pose, disturbance, noise in plants:
         prefix = f"agent_{agent_id}."
         if vehicle is None or pose is None or disturbance is None:
             params[f"{prefix}vehicle.kind"] = "virtual"
@@ -126,6 +144,7 @@ def simulator_parameters(scenario: Scenario, participants: Sequence[str] | None 
         params.update(_vehicle(prefix, scenario.vehicle(vehicle)))
         params[f"{prefix}initial_pose"] = [float(v) for v in pose]
         params[f"{prefix}disturbance"] = list(disturbance.texts)
+        params.update(_noise(prefix, noise))
     edges = scenario.edges()
     links = [f for f in scenario.faults if f.kind in _SIM_FAULT_KINDS]
     params.update({

@@ -22,11 +22,14 @@ from typing import Any, Callable, Iterable, Literal
 
 import yaml
 
+from hetform_agent.controller import CONTROLLER_PRESETS, DEFAULT_PRESET, controller_preset
 from hetform_agent.expression import Expression, ExpressionError, format_number
 from hetform_agent.offsets import linear_offset_texts, rotating_offset_texts
 from hetform_agent.paths import PathError, WaypointPath, circle_path, line_path, make_path, sine_path
 from hetform_agent.paths import Path as ReferencePath
+from hetform_agent.switching import SWITCHING_KINDS
 from hetform_agent.vehicles import VEHICLE_KINDS, Vehicle, VehicleParameterError, make_vehicle
+from hetform_sim.world import NO_NOISE, NOISE_PRESETS, SensorNoise
 
 Level = Literal["error", "warning"]
 Vec2 = tuple[float, float]
@@ -52,6 +55,12 @@ DEFAULT_GAINS = {"lambda": -1.0, "k1": 3.0, "k2": 3.0, "c": 3.0, "omega_min": 0.
 """Gains used where a scenario gives none; phi is rate-aware (see :func:`default_phi`)."""
 GAIN_KEYS = ("lambda", "k1", "k2", "c", "phi", "omega_min")
 DISTURBANCE_KEYS = ("delta_x", "delta_y", "delta_omega")
+CONTROLLER_OPTION_KEYS = ("switching", "disturbance_estimate", "estimate_lowpass_s", "heading_corrector",
+                          "accel_lowpass_s", "implicit_periods")
+"""``controller:`` keys besides ``preset``: the sampling options of design-notes section 7."""
+NOISE_KEYS = ("heading_rad", "velocity_mps", "yaw_rate_rad_s", "acceleration_mps2", "yaw_acceleration_rad_s2",
+              "relative_position_m", "relative_heading_rad")
+"""``noise:`` keys besides ``preset``: standard deviations of :class:`hetform_sim.world.SensorNoise`."""
 FAULT_TYPES = ("link_break", "packet_loss", "delay", "stop_agent")
 PATH_TYPES = ("line", "sine", "circle", "expression", "waypoints")
 SCENARIO_SUFFIXES = (".yaml", ".yml")
@@ -157,6 +166,21 @@ class Disturbance:
 
 
 @dataclass(frozen=True)
+class ControllerSpec:
+    """The sampling options of an agent's controller (design-notes section 7): a preset of
+    :data:`hetform_agent.controller.CONTROLLER_PRESETS` and the options set explicitly over it."""
+
+    preset: str = DEFAULT_PRESET
+    overrides: tuple[tuple[str, bool | float | str], ...] = ()
+
+    def options(self) -> dict[str, bool | float | str]:
+        """The resolved ControllerConfig options (the preset's, then the overrides)."""
+        options = controller_preset(self.preset)
+        options.update(self.overrides)
+        return options  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
 class OffsetSpec:
     """Offset d_ij(t) of Eq. (5) as two expression texts, and the form it was written in."""
 
@@ -176,7 +200,8 @@ class Neighbor:
 
 @dataclass(frozen=True)
 class Agent:
-    """A follower i >= 1: its vehicle, initial pose [x, y, theta], N_i, gains and disturbance.
+    """A follower i >= 1: its vehicle, initial pose [x, y, theta], N_i, gains and disturbance,
+    its controller's sampling options and the noise on its sensors.
 
     ``gain_overrides`` names the gains set in the agent's own entry (the rest are defaults).
     """
@@ -188,6 +213,8 @@ class Agent:
     gains: Gains
     gain_overrides: frozenset[str]
     disturbance: Disturbance
+    controller: ControllerSpec = ControllerSpec()
+    noise: SensorNoise = NO_NOISE
 
 
 @dataclass(frozen=True)
@@ -216,7 +243,8 @@ class PathSpec:
 class Leader:
     """Agent 0: a ``vehicle`` tracking ``path`` with its own plant, or ``virtual`` (moved along it).
 
-    vehicle, initial_pose, gains and disturbance are None for a virtual leader.
+    vehicle, initial_pose, gains, disturbance and controller are None for a virtual leader
+    (whose broadcast is exact: its noise is NO_NOISE).
     """
 
     type: Literal["vehicle", "virtual"]
@@ -226,6 +254,8 @@ class Leader:
     gains: Gains | None
     gain_overrides: frozenset[str]
     disturbance: Disturbance | None
+    controller: ControllerSpec | None = None
+    noise: SensorNoise = NO_NOISE
 
 
 @dataclass(frozen=True)
@@ -311,8 +341,8 @@ class Record:
 class Scenario:
     """A validated scenario (see ``docs/scenarios.md``).
 
-    ``gains`` and ``disturbance`` are the defaults (each agent holds its own, overrides applied);
-    ``warnings`` holds the warnings of ``hetform_bringup.check.load_checked``.
+    ``gains``, ``disturbance``, ``controller`` and ``noise`` are the defaults (each agent holds its
+    own, overrides applied); ``warnings`` holds the warnings of ``hetform_bringup.check.load_checked``.
     """
 
     name: str
@@ -331,6 +361,8 @@ class Scenario:
     simulation: Simulation
     record: Record
     warnings: tuple[Problem, ...] = ()
+    controller: ControllerSpec = ControllerSpec()
+    noise: SensorNoise = NO_NOISE
 
     @property
     def ids(self) -> tuple[int, ...]:
@@ -634,7 +666,7 @@ class _Parser:
             return None
         top = self.mapping(doc, "", required=("vehicles", "leader", "agents", "timing"), optional=(
             "name", "description", "pattern", "gains", "linear_law", "bounds", "disturbance",
-            "faults", "simulation", "record"))
+            "faults", "simulation", "record", "controller", "noise"))
         if top is None:
             return None
         name = self.string(top.get("name", default_name), "name") or default_name
@@ -645,9 +677,13 @@ class _Parser:
         disturbance = self.disturbance(top.get("disturbance", {}), "disturbance",
                                        Disturbance("0", "0", "0"))
         linear_law = self.string(top.get("linear_law", "remark3"), "linear_law", LINEAR_LAWS) or "remark3"
+        controller = self.controller_keys(top.get("controller", {}), "controller")
+        noise = self.noise_keys(top.get("noise", {}), "noise")
         pattern = self.pattern(top["pattern"]) if "pattern" in top else None
-        leader = self.leader(top["leader"], vehicles, gains, disturbance) if "leader" in top else None
-        agents = self.agents(top["agents"], vehicles, gains, disturbance, pattern) if "agents" in top else None
+        leader = (self.leader(top["leader"], vehicles, gains, disturbance, controller, noise)
+                  if "leader" in top else None)
+        agents = (self.agents(top["agents"], vehicles, gains, disturbance, pattern, controller, noise)
+                  if "agents" in top else None)
         if pattern is not None:
             ids = {LEADER_ID} | set(_listed_ids(top.get("agents")))
             for vid, _ in pattern.vertices:
@@ -663,7 +699,8 @@ class _Parser:
                         vehicles=tuple(vehicles.values()), leader=leader, agents=agents,
                         pattern=pattern, gains=gains, disturbance=disturbance, linear_law=linear_law,
                         bounds=bounds, faults=faults, timing=timing, simulation=simulation,
-                        record=record, warnings=tuple(p for p in self.problems if p.level == "warning"))
+                        record=record, warnings=tuple(p for p in self.problems if p.level == "warning"),
+                        controller=_controller_spec(controller), noise=_sensor_noise(noise))
 
     def timing(self, value: object) -> Timing | None:
         m = self.mapping(value, "timing", required=("duration_s",), optional=(
@@ -778,6 +815,52 @@ class _Parser:
                     texts[key] = text
         return Disturbance(texts["delta_x"], texts["delta_y"], texts["delta_omega"])
 
+    def controller_keys(self, value: object, where: str) -> dict[str, Any]:
+        """The valid keys of a ``controller:`` section (merged over the enclosing one by the caller)."""
+        m = self.mapping(value, where, optional=("preset",) + CONTROLLER_OPTION_KEYS)
+        if m is None:
+            return {}
+        given: dict[str, Any] = {}
+        for key, item in m.items():
+            at = _at(where, key)
+            if key in ("preset", "switching"):
+                choice = self.string(item, at, tuple(CONTROLLER_PRESETS) if key == "preset" else SWITCHING_KINDS)
+                if choice is not None:
+                    given[key] = choice
+            elif key in ("disturbance_estimate", "heading_corrector"):
+                if isinstance(item, bool):
+                    given[key] = item
+                else:
+                    self.error(at, f"must be true or false, got {_show(item)}")
+            elif key == "implicit_periods":
+                number = self.number(item, at)
+                if number is not None and number < 1.0:
+                    self.error(at, f"must be at least 1 (1: deadbeat), got {format_number(number)}")
+                elif number is not None:
+                    given[key] = number
+            elif key in CONTROLLER_OPTION_KEYS:
+                number = self.number(item, at, nonnegative=True)
+                if number is not None:
+                    given[key] = number
+        return given
+
+    def noise_keys(self, value: object, where: str) -> dict[str, Any]:
+        """The valid keys of a ``noise:`` section (merged over the enclosing one by the caller)."""
+        m = self.mapping(value, where, optional=("preset",) + NOISE_KEYS)
+        if m is None:
+            return {}
+        given: dict[str, Any] = {}
+        for key, item in m.items():
+            if key == "preset":
+                choice = self.string(item, _at(where, key), tuple(NOISE_PRESETS))
+                if choice is not None:
+                    given[key] = choice
+            elif key in NOISE_KEYS:
+                number = self.number(item, _at(where, key), nonnegative=True)
+                if number is not None:
+                    given[key] = number
+        return given
+
     def pose(self, value: object, where: str) -> Pose | None:
         vector = self.vector(value, where, 3)
         return None if vector is None else (vector[0], vector[1], vector[2])
@@ -794,9 +877,9 @@ class _Parser:
         return value
 
     def leader(self, value: object, vehicles: dict[str, VehicleSpec] | None, gains: Gains,
-               disturbance: Disturbance) -> Leader | None:
+               disturbance: Disturbance, controller: dict[str, Any], noise: dict[str, Any]) -> Leader | None:
         m = self.mapping(value, "leader", required=("type", "path"), optional=(
-            "vehicle", "initial_pose", "gains", "disturbance", "neighbors"))
+            "vehicle", "initial_pose", "gains", "disturbance", "neighbors", "controller", "noise"))
         if m is None:
             return None
         if "neighbors" in m:
@@ -805,7 +888,7 @@ class _Parser:
         kind = self.string(m["type"], "leader.type", ("vehicle", "virtual")) if "type" in m else None
         path = self.path(m["path"]) if "path" in m else None
         if kind == "virtual":
-            for key in ("vehicle", "initial_pose", "gains", "disturbance"):
+            for key in ("vehicle", "initial_pose", "gains", "disturbance", "controller", "noise"):
                 if key in m:
                     self.error(f"leader.{key}", "a virtual leader has no plant or controller"
                                " (use type: vehicle)")
@@ -821,9 +904,12 @@ class _Parser:
         pose = self.pose(m["initial_pose"], "leader.initial_pose") if "initial_pose" in m else None
         own_gains, overrides = self.gains(m.get("gains", {}), "leader.gains", gains)
         own_disturbance = self.disturbance(m.get("disturbance", {}), "leader.disturbance", disturbance)
+        own_controller = {**controller, **self.controller_keys(m.get("controller", {}), "leader.controller")}
+        own_noise = {**noise, **self.noise_keys(m.get("noise", {}), "leader.noise")}
         if path is None or name is None or pose is None:
             return None
-        return Leader("vehicle", path, name, pose, own_gains, overrides, own_disturbance)
+        return Leader("vehicle", path, name, pose, own_gains, overrides, own_disturbance,
+                      _controller_spec(own_controller), _sensor_noise(own_noise))
 
     def path(self, value: object) -> PathSpec | None:
         where = "leader.path"
@@ -949,7 +1035,8 @@ class _Parser:
         return None
 
     def agents(self, value: object, vehicles: dict[str, VehicleSpec] | None, gains: Gains,
-               disturbance: Disturbance, pattern: Pattern | None) -> tuple[Agent, ...] | None:
+               disturbance: Disturbance, pattern: Pattern | None, controller: dict[str, Any],
+               noise: dict[str, Any]) -> tuple[Agent, ...] | None:
         if not isinstance(value, list) or not value:
             self.error("agents", f"must be a non-empty list of followers, got {_show(value)}")
             return None
@@ -958,16 +1045,17 @@ class _Parser:
             if isinstance(entry, dict) and _is_id(entry.get("id")) and ids[entry["id"]] != k:
                 self.error(f"agents[{k}].id", f"agent {entry['id']} is already agents[{ids[entry['id']]}]")
         known = {LEADER_ID} | set(ids)
-        agents = [self.agent(entry, f"agents[{k}]", vehicles, gains, disturbance, pattern, known)
+        agents = [self.agent(entry, f"agents[{k}]", vehicles, gains, disturbance, pattern, known, controller, noise)
                   for k, entry in enumerate(value)]
         if any(a is None for a in agents):
             return None
         return tuple(agents)  # type: ignore[arg-type]
 
     def agent(self, value: object, where: str, vehicles: dict[str, VehicleSpec] | None, gains: Gains,
-              disturbance: Disturbance, pattern: Pattern | None, known: set[int]) -> Agent | None:
+              disturbance: Disturbance, pattern: Pattern | None, known: set[int], controller: dict[str, Any],
+              noise: dict[str, Any]) -> Agent | None:
         m = self.mapping(value, where, required=("id", "vehicle", "initial_pose", "neighbors"),
-                         optional=("gains", "disturbance"))
+                         optional=("gains", "disturbance", "controller", "noise"))
         if m is None:
             return None
         agent_id = self.integer(m["id"], f"{where}.id") if "id" in m else None
@@ -981,11 +1069,14 @@ class _Parser:
         pose = self.pose(m["initial_pose"], f"{where}.initial_pose") if "initial_pose" in m else None
         own_gains, overrides = self.gains(m.get("gains", {}), f"{where}.gains", gains)
         own_disturbance = self.disturbance(m.get("disturbance", {}), f"{where}.disturbance", disturbance)
+        own_controller = {**controller, **self.controller_keys(m.get("controller", {}), f"{where}.controller")}
+        own_noise = {**noise, **self.noise_keys(m.get("noise", {}), f"{where}.noise")}
         neighbors = (self.neighbors(m["neighbors"], f"{where}.neighbors", agent_id, pattern, known)
                      if "neighbors" in m else None)
         if agent_id is None or name is None or pose is None or neighbors is None:
             return None
-        return Agent(agent_id, name, pose, neighbors, own_gains, overrides, own_disturbance)
+        return Agent(agent_id, name, pose, neighbors, own_gains, overrides, own_disturbance,
+                     _controller_spec(own_controller), _sensor_noise(own_noise))
 
     def neighbors(self, value: object, where: str, agent_id: int | None, pattern: Pattern | None,
                   known: set[int]) -> tuple[Neighbor, ...] | None:
@@ -1211,6 +1302,18 @@ _PATH_READERS: dict[str, Callable[[_Parser, dict, str], PathSpec | None]] = {
 }
 
 
+def _controller_spec(keys: Mapping[str, Any]) -> ControllerSpec:
+    """A ``controller:`` section (global keys merged with an agent's) as a ControllerSpec."""
+    return ControllerSpec(keys.get("preset", DEFAULT_PRESET),
+                          tuple((key, keys[key]) for key in CONTROLLER_OPTION_KEYS if key in keys))
+
+
+def _sensor_noise(keys: Mapping[str, Any]) -> SensorNoise:
+    """A ``noise:`` section (global keys merged with an agent's): the preset's deviations, then the given ones."""
+    base = NOISE_PRESETS[keys.get("preset", "none")]
+    return SensorNoise(**{key: float(keys.get(key, getattr(base, key))) for key in NOISE_KEYS})
+
+
 def _unknown_key(key: object, known: tuple[str, ...]) -> tuple[str, str | None]:
     """Message for a key the schema does not know, and the known key it probably meant."""
     if not isinstance(key, str):
@@ -1222,7 +1325,7 @@ def _unknown_key(key: object, known: tuple[str, ...]) -> tuple[str, str | None]:
 
 
 __all__ = [
-    "Agent", "Bounds", "Disturbance", "Fault", "Gains", "LEADER_ID", "Leader", "Neighbor",
+    "Agent", "Bounds", "ControllerSpec", "Disturbance", "Fault", "Gains", "LEADER_ID", "Leader", "Neighbor",
     "OffsetSpec", "PathSpec", "Pattern", "Problem", "Record", "Scenario", "ScenarioError",
     "Simulation", "Timing", "VehicleSpec", "default_phi", "describe_ids", "load", "loads",
     "resolve", "shipped_scenarios",

@@ -15,13 +15,20 @@ nothing while active, ``loss`` drops each sample with probability ``value`` (one
 numpy Generator per edge), ``delay`` delivers the sample taken ``value`` seconds earlier
 (rounded to whole control periods) with its original stamp. A fault is active for
 start_s <= t < end_s (end_s < 0: for ever). The same config gives bit-identical results.
+
+Sensor noise (:class:`SensorNoise`, per agent with a plant, off by default): white Gaussian noise
+on the agent's own motion (what it senses and also broadcasts to its neighbours) and on its
+ranging of each neighbour, drawn from one seeded numpy Generator per agent, every instant, for
+every incoming edge whether or not it delivers (so faults do not shift the noise). Only the
+measurements are noisy: the plants, a virtual leader's broadcast, the GNSS and the ground
+truth are not.
 """
 from __future__ import annotations
 
 import math
 import numbers
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any, Callable, Literal, Mapping, NamedTuple, Sequence
 
 import numpy as np
@@ -54,6 +61,45 @@ class Divergence(WorldError):
     """A plant left the finite state space or exceeded the speed bound."""
 
 
+@dataclass(frozen=True)
+class SensorNoise:
+    """Standard deviations of the white noise on one agent's measurements (0 = exact).
+
+    Own motion (the BodyMotion the agent senses and broadcasts): heading_rad on theta,
+    velocity_mps on v_x and v_y, yaw_rate_rad_s on omega, acceleration_mps2 on dv_x and dv_y,
+    yaw_acceleration_rad_s2 on domega. Its ranging of each neighbour (RelativePose):
+    relative_position_m on dx and dy, relative_heading_rad on dtheta.
+    """
+
+    heading_rad: float = 0.0
+    velocity_mps: float = 0.0
+    yaw_rate_rad_s: float = 0.0
+    acceleration_mps2: float = 0.0
+    yaw_acceleration_rad_s2: float = 0.0
+    relative_position_m: float = 0.0
+    relative_heading_rad: float = 0.0
+
+    @property
+    def active(self) -> bool:
+        """True when any standard deviation is nonzero."""
+        return any(getattr(self, f.name) != 0.0 for f in fields(self))
+
+    @property
+    def motion_std(self) -> tuple[float, ...]:
+        """Standard deviations of (heading, v_x, v_y, omega, dv_x, dv_y, domega)."""
+        return (self.heading_rad, self.velocity_mps, self.velocity_mps, self.yaw_rate_rad_s,
+                self.acceleration_mps2, self.acceleration_mps2, self.yaw_acceleration_rad_s2)
+
+
+NO_NOISE = SensorNoise()
+REALISTIC_NOISE = SensorNoise(heading_rad=0.002, velocity_mps=0.01, yaw_rate_rad_s=0.005, acceleration_mps2=0.05,
+                              yaw_acceleration_rad_s2=0.05, relative_position_m=0.005, relative_heading_rad=0.002)
+"""A small vessel's or robot's onboard sensing: 2 mrad compass, 1 cm/s speed log, 5 mrad/s gyro,
+0.05 m/s^2 and 0.05 rad/s^2 accelerations; ranging 5 mm and 2 mrad (design-notes section 7)."""
+NOISE_PRESETS: dict[str, SensorNoise] = {"none": NO_NOISE, "realistic": REALISTIC_NOISE}
+"""Named noise settings (scenario key ``noise.preset``)."""
+
+
 # ---------------------------------------------------------------------------------------------
 # Configuration
 
@@ -68,6 +114,7 @@ class AgentConfig:
     :param disturbance: (delta_x, delta_y, delta_omega) expression texts in t, model (1).
     :param actuator_min: lower limits of the physical inputs (``vehicle.actuator_names``), or None.
     :param actuator_max: upper limits, or None.
+    :param noise: the noise on its measurements (none by default).
     """
 
     id: int
@@ -76,6 +123,7 @@ class AgentConfig:
     disturbance: tuple[str, str, str] = ("0", "0", "0")
     actuator_min: tuple[float, float] | None = None
     actuator_max: tuple[float, float] | None = None
+    noise: SensorNoise = NO_NOISE
 
 
 @dataclass(frozen=True)
@@ -132,7 +180,7 @@ class WorldConfig:
     :param control_period_s: sampling period of measurements and commands [s].
     :param max_substep_s: longest RK4 substep [s].
     :param max_speed_mps: a body speed above this is reported as divergence [m/s].
-    :param seed: seed of the packet-loss generators.
+    :param seed: seed of the packet-loss and sensor-noise generators.
     """
 
     agents: tuple[AgentConfig, ...]
@@ -255,7 +303,7 @@ def _disturbance_cache(texts: tuple[str, str, str], where: str) -> tuple[Disturb
 class _Plant:
     """Mutable per-agent simulation state."""
 
-    def __init__(self, config: AgentConfig, disturbance: DisturbanceFn) -> None:
+    def __init__(self, config: AgentConfig, disturbance: DisturbanceFn, seed: int) -> None:
         self.id = config.id
         self.vehicle = config.vehicle
         x, y, theta = config.initial_pose
@@ -264,6 +312,19 @@ class _Plant:
         self.actuator_min = config.actuator_min
         self.actuator_max = config.actuator_max
         self.command: tuple[float, float] = (0.0, 0.0)
+        self.noise = config.noise
+        # The spawn key keeps this stream apart from the per-edge loss generators [seed, j, i].
+        self.rng = (np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(config.id,)))
+                    if config.noise.active else None)
+
+    def draw(self, links: int) -> tuple[list[float], list[float]]:
+        """One instant's noise: 7 own-motion values and 3 per incoming edge (dx, dy, dtheta)."""
+        n = self.noise
+        values = self.rng.standard_normal(7 + 3 * links).tolist()
+        motion = [sigma * v for sigma, v in zip(n.motion_std, values)]
+        ranging = [sigma * v for sigma, v in zip((n.relative_position_m, n.relative_position_m,
+                                                  n.relative_heading_rad) * links, values[7:])]
+        return motion, ranging
 
 
 class _Link:
@@ -319,7 +380,7 @@ class World:
             texts = tuple(agent.disturbance)
             if texts not in caches:
                 caches[texts] = _disturbance_cache(texts, f"agent {agent.id}")
-            self._plants[agent.id] = _Plant(agent, caches[texts][0])
+            self._plants[agent.id] = _Plant(agent, caches[texts][0], config.seed)
         self._caches = [cache for _, cache in caches.values()]
         self._virtual_path = config.leader.path if config.leader.type == "virtual" else None
         faults: dict[tuple[int, int], list[FaultConfig]] = {}
@@ -330,6 +391,9 @@ class World:
         self._incoming: dict[int, list[_Link]] = {}
         for link in self._links:
             self._incoming.setdefault(link.target, []).append(link)
+        self._slot = {(link.source, link.target): slot
+                      for links in self._incoming.values() for slot, link in enumerate(links)}
+        """Index of each edge among its target's incoming edges (its place in the noise draw)."""
         self._measurement: Measurement | None = None
         self._divergence: Divergence | None = None
         self.rejected: dict[int, int] = {i: 0 for i in self._plants}
@@ -380,6 +444,12 @@ class World:
         poses: dict[int, tuple[float, float, float, MotionSample]] = {i: self._motion(i, t) for i in self._plants}
         if self._virtual_path is not None:
             poses[LEADER_ID] = self._motion(LEADER_ID, t)
+        ranging: dict[int, list[float]] = {}
+        for i, plant in self._plants.items():
+            if plant.rng is not None:
+                motion_noise, ranging[i] = plant.draw(len(self._incoming.get(i, ())))
+                x, y, theta, m = poses[i]
+                poses[i] = (x, y, theta, MotionSample(i, t, *(v + n for v, n in zip(m[2:], motion_noise))))
         links: dict[tuple[int, int], LinkSample] = {}
         links_up: dict[int, list[int]] = {i: [] for i in self._plants}
         for link in self._links:
@@ -387,8 +457,12 @@ class World:
             x_i, y_i, theta_i, _ = poses[link.target]
             c, s = math.cos(theta_i), math.sin(theta_i)
             ex, ey = x_j - x_i, y_j - y_i
-            taken = LinkSample(link.source, link.target, t, c * ex + s * ey, -s * ex + c * ey,
-                               wrap_angle(theta_j - theta_i), motion_j)
+            dx, dy, dtheta = c * ex + s * ey, -s * ex + c * ey, theta_j - theta_i
+            noise = ranging.get(link.target)
+            if noise is not None:
+                slot = 3 * self._slot[(link.source, link.target)]
+                dx, dy, dtheta = dx + noise[slot], dy + noise[slot + 1], dtheta + noise[slot + 2]
+            taken = LinkSample(link.source, link.target, t, dx, dy, wrap_angle(dtheta), motion_j)
             delivered = link.deliver(taken, t)
             if delivered is not None:
                 links[(link.source, link.target)] = delivered
@@ -578,6 +652,13 @@ def _validate(config: WorldConfig) -> None:
         if agent.actuator_min is not None and agent.actuator_max is not None and any(
                 low > high for low, high in zip(agent.actuator_min, agent.actuator_max)):
             raise WorldConfigError(f"agent {agent.id}: actuator_min exceeds actuator_max")
+        if not isinstance(agent.noise, SensorNoise):
+            raise WorldConfigError(f"agent {agent.id}: noise must be a SensorNoise, got {type(agent.noise).__name__}")
+        for f in fields(agent.noise):
+            value = getattr(agent.noise, f.name)
+            finite(value, f"agent {agent.id}: noise {f.name}")
+            if value < 0:
+                raise WorldConfigError(f"agent {agent.id}: noise {f.name} must be >= 0, got {value}")
     known = set(ids) | {LEADER_ID}
     edges = set()
     for edge in config.edges:

@@ -179,3 +179,39 @@ def test_first_order_needs_fy_affine_in_omega():
 def test_advance_before_initialise_is_an_error():
     with pytest.raises(HeadingModelError):
         FeasibleHeading(make_vehicle("diff_drive", "eq31")).advance(0.01, (1.0, 0.0), (0.0, 0.0))
+
+
+def _circle_thetabar(vehicle, h, corrector, duration=2.0):
+    """thetabar after ``duration`` on the pentagram's inner circle (3 m at 0.5 rad/s)."""
+    heading = FeasibleHeading(vehicle, 1e-3, h, corrector=corrector)
+    heading.initialise(*circle(3.0, 0.5, 0.0), 0.0)
+    for k in range(1, round(duration / h) + 1):
+        state = heading.advance(h, *circle(3.0, 0.5, k * h))
+    return state.thetabar
+
+
+@pytest.mark.parametrize("params", ["eq29", "eq30"])
+def test_heading_corrector_turns_the_vessels_order_h_bias_into_order_h_squared(params):
+    # Design-notes section 7.1: holding pbar'' over a period biases the stiff first-order ODE by
+    # O(h); interpolating it linearly leaves O(h^2). Reference: h = 2.5e-4 with the corrector.
+    vessel = make_vehicle("vessel_diagonal", params)
+    reference = _circle_thetabar(vessel, 2.5e-4, True)
+    held = [abs(_circle_thetabar(vessel, h, False) - reference) for h in (0.02, 0.01)]
+    corrected = [abs(_circle_thetabar(vessel, h, True) - reference) for h in (0.02, 0.01)]
+    assert 1.8 < held[0] / held[1] < 2.4
+    assert 3.5 < corrected[0] / corrected[1] < 4.6
+    assert corrected[1] < held[1] / 20.0
+
+
+def test_heading_corrector_holds_on_the_first_period_and_when_told_the_inputs_jumped():
+    vessel = make_vehicle("vessel_diagonal", "eq29")
+    runs = [FeasibleHeading(vessel, 1e-3, 0.01, corrector=corrector) for corrector in (False, True)]
+    for heading in runs:
+        heading.initialise(*circle(3.0, 0.5, 0.0), 0.0)
+    first = [heading.advance(0.01, *circle(3.0, 0.5, 0.01)).thetabar for heading in runs]
+    assert first[0] == first[1]
+    jumped = ((0.0, 1.5), (-0.5, 0.3))
+    assert runs[0].advance(0.01, *jumped).thetabar == runs[1].advance(0.01, *jumped, continuous=False).thetabar
+    # From then on the corrector interpolates: a change of pbar'' now makes a difference.
+    later = ((0.0, 1.5), (-0.9, 0.1))
+    assert runs[0].advance(0.01, *later).thetabar != runs[1].advance(0.01, *later).thetabar

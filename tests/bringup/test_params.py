@@ -9,6 +9,7 @@ from typing import Iterator
 import pytest
 import yaml
 
+from hetform_agent.controller import DEFAULT_PRESET
 from hetform_agent.expression import Expression
 from hetform_bringup import params as P
 from hetform_bringup import scenario as S
@@ -106,7 +107,7 @@ def test_follower_parameters_of_example1_agent_6():
                 "neighbors": [1, 5], "weights": [0.4, 0.6],
                 "gains.lambda": -1.0, "gains.k1": 3.0, "gains.k2": 3.0, "gains.c": 3.0, "gains.phi": 0.05,
                 "gains.omega_min": 0.1, "linear_law": "remark3", "control_rate_hz": 100.0, "mode": "lockstep",
-                "link_timeout_s": 0.03}
+                "link_timeout_s": 0.03, "controller.preset": DEFAULT_PRESET}
     offsets = {k: params.pop(k) for k in ("offsets_x", "offsets_y")}
     assert params == expected
     # d_6j(t) = R(0.5 t)(P_6 - P_j), P_6 = 9.434 at 54 deg, P_1 = 3 at 90 deg, P_5 = 3 at 18 deg

@@ -5,14 +5,16 @@ import dataclasses
 import math
 import re
 
+import numpy as np
 import pytest
 
 from hetform_agent.offsets import Offset
 from hetform_agent.paths import line_path, reference_motion, sine_path
 from hetform_agent.vehicles import VesselDiagonal, make_vehicle
 from hetform_sim.plant import integrate
-from hetform_sim.world import (AgentConfig, CommandRejected, Divergence, EdgeConfig, FaultConfig, LeaderConfig,
-                               World, WorldConfig, WorldConfigError, WorldError)
+from hetform_sim.world import (NO_NOISE, NOISE_PRESETS, REALISTIC_NOISE, AgentConfig, CommandRejected, Divergence,
+                               EdgeConfig, FaultConfig, LeaderConfig, SensorNoise, World, WorldConfig,
+                               WorldConfigError, WorldError)
 
 VESSEL = make_vehicle("vessel_diagonal", "eq29")
 ROBOT = make_vehicle("diff_drive", "eq31")
@@ -300,3 +302,109 @@ def test_bad_disturbance_expression_names_the_agent():
     agents = (AgentConfig(0, VESSEL, (0.0, 0.0, 0.0), ("sin(t)", "__import__('os')", "0")),)
     with pytest.raises(WorldConfigError, match=r"^agent 0: disturbance: expression"):
         World(WorldConfig(agents, ()))
+
+
+# ---------------------------------------------------------------------------------------------
+# Sensor noise
+
+NOISE = SensorNoise(heading_rad=0.002, velocity_mps=0.01, yaw_rate_rad_s=0.005, acceleration_mps2=0.05,
+                    yaw_acceleration_rad_s2=0.03, relative_position_m=0.005, relative_heading_rad=0.004)
+
+
+def _noisy(config, noise=NOISE, only=None):
+    """``config`` with ``noise`` on every agent (or on the agents in ``only``)."""
+    agents = tuple(dataclasses.replace(a, noise=noise) if only is None or a.id in only else a for a in config.agents)
+    return dataclasses.replace(config, agents=agents)
+
+
+def _twins(config, steps, commands_of=_commands, **noisy):
+    """The same world with and without noise under the same commands: [(noisy, clean) measurement], worlds."""
+    noisy_world, clean_world = World(_noisy(config, **noisy)), World(config)
+    pairs = []
+    for _ in range(steps):
+        pairs.append((noisy_world.measure(), clean_world.measure()))
+        commands = commands_of(clean_world)
+        noisy_world.step(commands)
+        clean_world.step(commands)
+    return pairs, noisy_world, clean_world
+
+
+def test_noise_leaves_the_plants_and_the_ground_truth_untouched():
+    _, noisy_world, clean_world = _twins(_chain(n=3), 50)
+    assert noisy_world.ground_truth() == clean_world.ground_truth()
+    assert [noisy_world.state(i) for i in (0, 1, 2)] == [clean_world.state(i) for i in (0, 1, 2)]
+
+
+def test_noise_is_seeded_and_reproducible():
+    first, _ = _run(_noisy(_chain(n=3, seed=4)), 20)
+    second, _ = _run(_noisy(_chain(n=3, seed=4)), 20)
+    other, _ = _run(_noisy(_chain(n=3, seed=5)), 20)
+    assert first == second
+    assert [m.own for m, _ in first] != [m.own for m, _ in other]
+
+
+def test_noise_has_the_configured_standard_deviations_and_no_bias():
+    pairs, _, _ = _twins(_chain(n=2), 1500, commands_of=lambda world: {})
+    own = np.array([[a - b for a, b in zip(noisy.own[1][2:], clean.own[1][2:])] for noisy, clean in pairs])
+    ranging = np.array([[noisy.links[(0, 1)][i] - clean.links[(0, 1)][i] for i in (3, 4, 5)]
+                        for noisy, clean in pairs])
+    expected_own = [NOISE.heading_rad, NOISE.velocity_mps, NOISE.velocity_mps, NOISE.yaw_rate_rad_s,
+                    NOISE.acceleration_mps2, NOISE.acceleration_mps2, NOISE.yaw_acceleration_rad_s2]
+    expected_ranging = [NOISE.relative_position_m, NOISE.relative_position_m, NOISE.relative_heading_rad]
+    for residuals, expected in ((own, expected_own), (ranging, expected_ranging)):
+        assert np.std(residuals, axis=0) == pytest.approx(expected, rel=0.08)
+        assert np.all(np.abs(np.mean(residuals, axis=0)) < 4.0 * np.array(expected) / math.sqrt(len(residuals)))
+    # White: consecutive draws are uncorrelated.
+    lag1 = [np.corrcoef(own[:-1, c], own[1:, c])[0, 1] for c in range(7)]
+    assert max(abs(r) for r in lag1) < 0.1
+
+
+def test_a_neighbour_broadcasts_what_it_senses():
+    pairs, _, _ = _twins(_chain(n=3), 5)
+    for noisy, _ in pairs:
+        assert noisy.links[(0, 1)].motion == noisy.own[0]
+        assert noisy.links[(1, 2)].motion == noisy.own[1]
+
+
+def test_only_the_observer_s_ranging_and_the_owner_s_motion_are_noisy():
+    # Noise on agent 2 only: agent 1's own motion and 1's ranging of 0 stay exact, 2's ranging of 1 does not.
+    pairs, _, _ = _twins(_chain(n=3), 5, only={2})
+    for noisy, clean in pairs:
+        assert noisy.own[0] == clean.own[0] and noisy.own[1] == clean.own[1] and noisy.own[2] != clean.own[2]
+        assert noisy.links[(0, 1)] == clean.links[(0, 1)]
+        assert noisy.links[(1, 2)][3:6] != clean.links[(1, 2)][3:6]
+
+
+def test_a_virtual_leader_broadcasts_its_exact_motion():
+    agents = (AgentConfig(1, ROBOT, (-9.795, -8.491, 0.0), PAPER, noise=NOISE),)
+    edge = EdgeConfig(0, 1, 1.0, Offset.from_strings("t/12 - 10", "t/12 - 10"))
+    world = World(WorldConfig(agents, (edge,), LeaderConfig("virtual", sine_path())))
+    world.step({1: (0.01, 0.0)})
+    ref = reference_motion(sine_path(), world.t)
+    link = world.measure().links[(0, 1)]
+    assert (link.motion.heading, link.motion.v_x, link.motion.omega) == (ref.heading, ref.v_x, ref.omega)
+    x1, y1, th1, *_ = world.state(1)
+    exact_dx = math.cos(th1) * (ref.x - x1) + math.sin(th1) * (ref.y - y1)
+    assert link.dx != exact_dx and link.dx == pytest.approx(exact_dx, abs=0.05)
+
+
+def test_faults_do_not_shift_the_noise_of_other_edges():
+    # Agent 3 hears 1 and 2; breaking 1->3 must not change what 2->3 measures.
+    agents = tuple(AgentConfig(i, VESSEL, (2.0 * i, 1.0 - i, 0.0), PAPER) for i in range(4))
+    edges = (EdgeConfig(0, 1, 1.0, ZERO), EdgeConfig(0, 2, 1.0, ZERO), EdgeConfig(1, 3, 0.5, ZERO),
+             EdgeConfig(2, 3, 0.5, ZERO))
+    intact = _noisy(WorldConfig(agents, edges))
+    broken = dataclasses.replace(intact, faults=(FaultConfig("break", 1, 3, 0.0, -1.0),))
+    for (m_i, _), (m_b, _) in zip(_run(intact, 10)[0], _run(broken, 10)[0]):
+        assert (1, 3) not in m_b.links and m_b.links[(2, 3)] == m_i.links[(2, 3)]
+
+
+def test_noise_presets_and_validation():
+    assert NOISE_PRESETS == {"none": NO_NOISE, "realistic": REALISTIC_NOISE}
+    assert not NO_NOISE.active and REALISTIC_NOISE.active
+    assert (REALISTIC_NOISE.relative_position_m, REALISTIC_NOISE.relative_heading_rad) == (0.005, 0.002)
+    assert (REALISTIC_NOISE.velocity_mps, REALISTIC_NOISE.yaw_rate_rad_s, REALISTIC_NOISE.acceleration_mps2) == (
+        0.01, 0.005, 0.05)
+    for bad in (SensorNoise(velocity_mps=-0.01), SensorNoise(heading_rad=math.nan)):
+        with pytest.raises(WorldConfigError, match=r"agent 0: noise (velocity_mps|heading_rad)"):
+            World(_noisy(_chain(n=2), bad, only={0}))

@@ -1,0 +1,101 @@
+"""Low-pass on the neighbours' broadcast accelerations before the fusion of Eq. (6).
+
+Design-notes section 7: a vessel's feasible heading is algebraic in pbar'' (ODE (7) with
+a_y = 0), i.e. in its neighbours' accelerations, and its omegabar' is a numerical derivative of
+that; a robot's omegabar = vbar_y / d is algebraic in pbar'. Sensor noise, and the real jitter of
+a neighbour that acts on its own noisy sensing, therefore reach tau2 of Eq. (13) amplified by 1/h
+or 1/d. Per neighbour, in the world frame (pdot_j, pddot_j of Eq. (6)), with a time constant tau:
+
+- the acceleration goes through a critically damped tracking loop (a "type-2" low-pass),
+  a_f' = j_f + (2/tau) (pddot_j - a_f), j_f' = (pddot_j - a_f) / tau^2, i.e.
+  a_f = (1 + 2 tau s) / (1 + tau s)^2 pddot_j: it follows a steadily changing acceleration without
+  lag (a first-order low-pass lags it by tau, 0.1 m/s^2 on example2's sine path at 0.1 s) and
+  passes 5 h / (4 tau) of the variance of white noise sampled at h;
+- the velocity is blended complementarily with it, v_p = v_f + h (a_f,old + a_f) / 2,
+  v_f <- v_p + g (pdot_j - v_p), g = h / (tau + h): white velocity noise keeps g / (2 - g) of its
+  variance, and a velocity that a_f explains passes unchanged.
+
+Backward Euler throughout (unconditionally stable). The price of the filter is its response to
+the fast part of the neighbours' motion, which costs noise-free accuracy (bench/accuracy.py).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Mapping
+
+from .neighbours import NeighbourSample, neighbour_world_motion
+
+Vec2 = tuple[float, float]
+
+
+class AccelerationFilterError(ValueError):
+    """A time constant that is not a finite number >= 0."""
+
+
+class AccelerationLowPass:
+    """The per-neighbour world-frame filter of the module docstring.
+
+    A neighbour's filter starts at its first sample in use (so a neighbour that returns after a
+    drop brings no stale memory) and is forgotten when it is no longer in use; tau = 0 passes the
+    samples through unchanged.
+    """
+
+    def __init__(self, tau_s: float) -> None:
+        """:param tau_s: time constant [s], >= 0."""
+        if not (math.isfinite(tau_s) and tau_s >= 0.0):
+            raise AccelerationFilterError(f"acceleration low-pass must be finite and >= 0, got {tau_s!r}")
+        self._tau_s = float(tau_s)
+        self._state: dict[int, tuple[Vec2, Vec2, Vec2]] = {}
+
+    def reset(self) -> None:
+        """Forget every neighbour (the next samples start their filters afresh)."""
+        self._state.clear()
+
+    def filter(self, samples: Mapping[int, NeighbourSample], h: float) -> dict[int, NeighbourSample]:
+        """The samples in use with their velocity and acceleration filtered.
+
+        :param samples: the neighbours in use at this step, by id.
+        :param h: time since the previous step [s]; h <= 0 holds the filters.
+        :returns: the same samples with v_x, v_y, dv_x, dv_y replaced so that
+            :func:`~hetform_agent.neighbours.neighbour_world_motion` gives the filtered world
+            velocity and acceleration (heading, omega, the pose and domega unchanged).
+        """
+        if self._tau_s == 0.0:
+            return dict(samples)
+        tau = self._tau_s
+        gain = h / (tau + h) if h > 0.0 else 0.0
+        # Backward Euler of the tracking loop: with q = a_f + h j_f, a_f <- q + c (a - q).
+        c = (2.0 * h / tau + (h / tau) ** 2) / (1.0 + 2.0 * h / tau + (h / tau) ** 2) if h > 0.0 else 0.0
+        state: dict[int, tuple[Vec2, Vec2, Vec2]] = {}
+        out: dict[int, NeighbourSample] = {}
+        for j, sample in samples.items():
+            (v_x, v_y), (a_x, a_y) = neighbour_world_motion(sample)
+            last = self._state.get(j)
+            if last is None:
+                jerk = (0.0, 0.0)
+            else:
+                (fv_x, fv_y), (fa_x, fa_y), (fj_x, fj_y) = last
+                q_x, q_y = fa_x + h * fj_x, fa_y + h * fj_y
+                r_x, r_y = (1.0 - c) * (a_x - q_x), (1.0 - c) * (a_y - q_y)  # a - a_f after the update
+                na_x, na_y = a_x - r_x, a_y - r_y
+                jerk = (fj_x + h / tau ** 2 * r_x, fj_y + h / tau ** 2 * r_y)
+                pv_x, pv_y = fv_x + 0.5 * h * (fa_x + na_x), fv_y + 0.5 * h * (fa_y + na_y)
+                v_x, v_y = pv_x + gain * (v_x - pv_x), pv_y + gain * (v_y - pv_y)
+                a_x, a_y = na_x, na_y
+            state[j] = ((v_x, v_y), (a_x, a_y), jerk)
+            out[j] = _with_world_motion(sample, (v_x, v_y), (a_x, a_y))
+        self._state = state
+        return out
+
+
+def _with_world_motion(sample: NeighbourSample, velocity: Vec2, acceleration: Vec2) -> NeighbourSample:
+    """The sample with body motion whose world velocity and acceleration are the given ones.
+
+    Inverts pdot = R(theta) v and pddot = R(theta) (dv_x - omega v_y, dv_y + omega v_x).
+    """
+    c, s = math.cos(sample.heading), math.sin(sample.heading)
+    v_x, v_y = c * velocity[0] + s * velocity[1], -s * velocity[0] + c * velocity[1]
+    a_x, a_y = c * acceleration[0] + s * acceleration[1], -s * acceleration[0] + c * acceleration[1]
+    return dataclasses.replace(sample, v_x=v_x, v_y=v_y, dv_x=a_x + sample.omega * v_y,
+                               dv_y=a_y - sample.omega * v_x)
