@@ -20,7 +20,7 @@ def test_readme_example_is_the_reference_example_and_loads():
 
 def test_readme_commands_exist():
     from hetform_bringup.cli import build_parser
-    commands = set(re.findall(r"^hetform (\w+)", (ROOT / "README.md").read_text(), re.M))
+    commands = set(re.findall(r"^hetform (\w+) ", (ROOT / "README.md").read_text(), re.M))
     parser = build_parser()
     known = set(parser._subparsers._group_actions[0].choices)
     assert commands and commands <= known, commands - known

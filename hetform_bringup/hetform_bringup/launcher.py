@@ -52,8 +52,24 @@ class RunPlan:
 
 
 def apply_overrides(scenario: Scenario, *, duration_s: float | None = None, realtime: bool = False,
-                    record: bool | None = None) -> Scenario:
-    """The scenario with the command line's overrides (duration, mode, recording) applied."""
+                    record: bool | None = None, controller_preset: str | None = None) -> Scenario:
+    """The scenario with the command line's overrides (duration, mode, recording, preset) applied.
+
+    ``controller_preset`` replaces the preset of every controller; options the scenario sets
+    explicitly over its preset stay.
+    """
+    if controller_preset is not None:
+        from hetform_agent.controller import CONTROLLER_PRESETS
+        if controller_preset not in CONTROLLER_PRESETS:
+            raise LaunchError(f"--controller-preset must be one of {', '.join(CONTROLLER_PRESETS)}, "
+                              f"got {controller_preset!r}")
+        agents = tuple(dataclasses.replace(a, controller=dataclasses.replace(a.controller, preset=controller_preset))
+                       for a in scenario.agents)
+        leader = scenario.leader
+        if leader.controller is not None:
+            leader = dataclasses.replace(leader, controller=dataclasses.replace(leader.controller,
+                                                                               preset=controller_preset))
+        scenario = dataclasses.replace(scenario, agents=agents, leader=leader)
     timing = scenario.timing
     if duration_s is not None:
         if not duration_s > 0:
@@ -67,7 +83,7 @@ def apply_overrides(scenario: Scenario, *, duration_s: float | None = None, real
 
 def plan_run(scenario_arg: str, *, run_dir: Path | None = None, bag: Path | None = None,
              record: bool | None = None, topics: Sequence[str] = (), duration_s: float | None = None,
-             realtime: bool = False, domain_id: int | None = None) -> RunPlan:
+             realtime: bool = False, domain_id: int | None = None, controller_preset: str | None = None) -> RunPlan:
     """Validate the scenario, create the run folder and write every node's parameter file.
 
     :raises ScenarioError: the scenario has errors (each a line).
@@ -78,7 +94,8 @@ def plan_run(scenario_arg: str, *, run_dir: Path | None = None, bag: Path | None
     path = resolve(scenario_arg)
     scenario = load_checked(path)
     want_record = record if record is not None else (True if bag is not None else None)
-    scenario = apply_overrides(scenario, duration_s=duration_s, realtime=realtime, record=want_record)
+    scenario = apply_overrides(scenario, duration_s=duration_s, realtime=realtime, record=want_record,
+                               controller_preset=controller_preset)
     if run_dir is None:
         run_dir = RUNS_DIR / f"{scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
     run_dir = Path(run_dir)
@@ -482,6 +499,8 @@ def add_run_arguments(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--domain", type=int, metavar="N", help="ROS_DOMAIN_ID of the run (default: env or 0)")
     parser.add_argument("--run-dir", type=Path, metavar="DIR", help="run folder (default runs/<name>-<time>)")
     parser.add_argument("--plots", action="store_true", help="make the plots of the recording at the end")
+    parser.add_argument("--controller-preset", metavar="NAME",
+                        help="every controller's preset: paper | precise | robust (default: the scenario's)")
     parser.set_defaults(handler=run_run)
     return parser
 
@@ -494,7 +513,7 @@ def run_run(args: argparse.Namespace) -> int:
     try:
         plan = plan_run(args.scenario, run_dir=args.run_dir, bag=args.record,
                         record=False if args.no_record else None, topics=args.topics, duration_s=args.duration,
-                        realtime=args.realtime, domain_id=args.domain)
+                        realtime=args.realtime, domain_id=args.domain, controller_preset=args.controller_preset)
     except ScenarioError as err:
         for line in err.lines():
             print(line, file=sys.stderr)
