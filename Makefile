@@ -32,7 +32,7 @@ $(VENV)/.stamp-deps: requirements/ros-jazzy.txt requirements/python.txt requirem
 
 $(VENV)/.stamp-msgs: $(VENV)/.stamp-deps $(MSGS)
 	@echo "building hetform_msgs ..."
-	@rm -rf $(BUILD)/hetform_msgs
+	@rm -rf $(BUILD)/hetform_msgs && mkdir -p $(BUILD)
 	@export PATH=$(VENV)/bin:$$PATH AMENT_PREFIX_PATH=$(VENV) CMAKE_PREFIX_PATH=$(VENV); \
 	cmake -S hetform_msgs -B $(BUILD)/hetform_msgs -DCMAKE_INSTALL_PREFIX=$(VENV) \
 	  -DPython3_EXECUTABLE=$(PY) -DBUILD_TESTING=OFF > $(BUILD)/hetform_msgs.log 2>&1 \

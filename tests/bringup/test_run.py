@@ -36,7 +36,9 @@ def rms_series(bag: Path) -> tuple[np.ndarray, np.ndarray]:
 
 
 def test_example1_pentagram_converges_despite_the_link_breaks(tmp_path, domain_id, capfd):
-    code = hetform(["run", "example1_pentagram", "--in-process", "--run-dir", str(tmp_path / "run"),
+    """The paper's claim (< 0.1 m by 30 s), and issue 7's: ``precise`` below 1 cm from 35 s."""
+    code = hetform(["run", "example1_pentagram", "--in-process", "--controller-preset", "precise",
+                    "--run-dir", str(tmp_path / "run"),
                     "--domain", str(domain_id), "--topics", "/sim/ground_truth", "/agent_6/status",
                     "/agent_9/status"])
     out = capfd.readouterr().out
@@ -44,6 +46,7 @@ def test_example1_pentagram_converges_despite_the_link_breaks(tmp_path, domain_i
     t, rms = rms_series(tmp_path / "run" / "bag")
     assert t[-1] == pytest.approx(45.0) and len(t) == 4501  # every step recorded
     assert np.all(rms[t >= 30.0] < 0.1), f"RMS {rms[t >= 30.0].max():.3f} m after 30 s"
+    assert np.all(rms[t >= 35.0] < 0.01), f"RMS {rms[t >= 35.0].max():.4f} m after 35 s"
     assert rms[0] > 1.0  # it started far away: the test is not vacuous
     # The breaks at 5 s: agents 6 and 9 drop a neighbour, renormalise and report DEGRADED.
     run = load_run(tmp_path / "run" / "bag")
