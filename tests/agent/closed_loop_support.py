@@ -10,23 +10,12 @@ import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
-from hetform_agent.controller import ControlOutput, FormationController, NeighbourSample, OwnMotion
-from hetform_sim.world import LinkSample, MotionSample, World
+from hetform_agent.controller import ControlOutput, FormationController
+from hetform_bringup.plain_loop import neighbour_sample, own_motion
+from hetform_sim.world import World
 
 PAPER_DISTURBANCE = ("0.25*sin(t) + 0.5*sin(20*t)", "0", "0.4*sin(t) + 0.5*sin(10*t)")
 """Sec. 6: delta_x, delta_y, delta_omega."""
-
-
-def own_motion(m: MotionSample) -> OwnMotion:
-    """The BodyMotion of an agent as its controller takes it."""
-    return OwnMotion(m.t, m.heading, m.v_x, m.v_y, m.omega, m.dv_x, m.dv_y, m.domega)
-
-
-def neighbour_sample(link: LinkSample) -> NeighbourSample:
-    """RelativePose + the neighbour's BodyMotion as one controller sample."""
-    m = link.motion
-    return NeighbourSample(link.source, link.t, link.dx, link.dy, link.dtheta, m.heading, m.v_x, m.v_y,
-                           m.omega, m.dv_x, m.dv_y, m.domega)
 
 
 @dataclass

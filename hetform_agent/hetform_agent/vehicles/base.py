@@ -214,3 +214,18 @@ def assumption1_findings(vehicle: Vehicle, speed_mps: float, omega_radps: float)
             f"Eq. (4) fails numerically over {envelope}: dfy/dv_y up to {worst4:.4g} 1/s > 0 "
             f"(at v_x, v_y, omega = {worst4_at[0]:g}, {worst4_at[1]:g}, {worst4_at[2]:g})")))
     return findings
+
+
+class SurgeYawInputs:
+    """The vessels' input map, Secs. 5.2-5.3: tau1 = F/m11, tau2 = T/m33 (needs fields m11, m33)."""
+
+    m11: float
+    m33: float
+
+    def to_physical(self, tau1: float, tau2: float) -> tuple[float, float]:
+        """(F, T) = (m11 tau1, m33 tau2)."""
+        return (self.m11 * tau1, self.m33 * tau2)
+
+    def to_generic(self, u_a: float, u_b: float) -> tuple[float, float]:
+        """(tau1, tau2) = (F/m11, T/m33)."""
+        return (u_a / self.m11, u_b / self.m33)

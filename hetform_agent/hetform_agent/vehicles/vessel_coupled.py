@@ -28,11 +28,11 @@ import math
 from dataclasses import dataclass, field
 from typing import ClassVar, Sequence
 
-from .base import Finding, State, Vehicle, VehicleParameterError
+from .base import Finding, State, SurgeYawInputs, Vehicle, VehicleParameterError
 
 
 @dataclass(frozen=True)
-class VesselCoupled(Vehicle):
+class VesselCoupled(SurgeYawInputs, Vehicle):
     """Underactuated surface vessel with the coupled mass matrix of Sec. 5.3.
 
     M = [[m11, 0, 0], [0, m22, m23], [0, m23, m33]], D = [[d11, 0, 0], [0, d22, d23],
@@ -108,14 +108,6 @@ class VesselCoupled(Vehicle):
         return (f_x,
                 a_omega * (f_y1 - self.m23 / self.m22 * f_omega1),
                 a_omega * (f_omega1 - self.m23 / self.m33 * f_y1))
-
-    def to_physical(self, tau1: float, tau2: float) -> tuple[float, float]:
-        """(F, T) = (m11 tau1, m33 tau2), inverse of tau1 = F/m11, tau2 = T/m33 (Sec. 5.3)."""
-        return (self.m11 * tau1, self.m33 * tau2)
-
-    def to_generic(self, u_a: float, u_b: float) -> tuple[float, float]:
-        """(tau1, tau2) = (F/m11, T/m33), Sec. 5.3."""
-        return (u_a / self.m11, u_b / self.m33)
 
     def plant_derivative(self, state: Sequence[float], actuators: Sequence[float],
                          disturbance: Sequence[float]) -> State:

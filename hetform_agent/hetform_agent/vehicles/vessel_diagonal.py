@@ -9,7 +9,7 @@ import math
 from dataclasses import dataclass, field
 from typing import ClassVar, Sequence
 
-from .base import Finding, State, Vehicle
+from .base import Finding, State, SurgeYawInputs, Vehicle
 
 
 def power_damping(v: float, alpha: float) -> float:
@@ -25,7 +25,7 @@ def power_damping(v: float, alpha: float) -> float:
 
 
 @dataclass(frozen=True)
-class VesselDiagonal(Vehicle):
+class VesselDiagonal(SurgeYawInputs, Vehicle):
     """Underactuated surface vessel with diagonal mass and damping matrices, Sec. 5.2.
 
     m11, m22, m33 are the surge/sway masses and the yaw inertia including added mass
@@ -76,14 +76,6 @@ class VesselDiagonal(Vehicle):
         return ((self.m22 * v_y * omega - self.d11 * power_damping(v_x, self.alpha11)) / self.m11,
                 (-self.m11 * v_x * omega - self.d22 * power_damping(v_y, self.alpha22)) / self.m22,
                 (self._m_d * v_x * v_y - self.d33 * power_damping(omega, self.alpha33)) / self.m33)
-
-    def to_physical(self, tau1: float, tau2: float) -> tuple[float, float]:
-        """(F, T) = (m11 tau1, m33 tau2), inverse of tau1 = F/m11, tau2 = T/m33 (Sec. 5.2)."""
-        return (self.m11 * tau1, self.m33 * tau2)
-
-    def to_generic(self, u_a: float, u_b: float) -> tuple[float, float]:
-        """(tau1, tau2) = (F/m11, T/m33), Sec. 5.2."""
-        return (u_a / self.m11, u_b / self.m33)
 
     def plant_derivative(self, state: Sequence[float], actuators: Sequence[float],
                          disturbance: Sequence[float]) -> State:
