@@ -92,7 +92,7 @@ def omegabar_first_order(vehicle: Vehicle, thetabar: float, pbar_dot: Vec2, pbar
     """omegabar of the first-order ODE (7) with a_y = 0 (Remark 2).
 
     a_y_b - omegabar vbar_x = f_y(vbar_x, vbar_y, omegabar, thetabar) with f_y = f0 + f1 omegabar
-    (f0, f1 from f_y at omega = 0 and 1) gives omegabar = (a_y_b - f0) / (vbar_x + f1); the
+    (``Vehicle.sway_terms``) gives omegabar = (a_y_b - f0) / (vbar_x + f1); the
     divisor uses vbar_x with |vbar_x| floored at ``vbar_x_floor`` (sign kept).
 
     :param vehicle: a kind with a_y = 0 and f_y affine in omega.
@@ -107,13 +107,12 @@ def omegabar_first_order(vehicle: Vehicle, thetabar: float, pbar_dot: Vec2, pbar
     vbar_x = c * pbar_dot[0] + s * pbar_dot[1]
     vbar_y = -s * pbar_dot[0] + c * pbar_dot[1]
     a_y_b = -s * pbar_ddot[0] + c * pbar_ddot[1]
-    terms = vehicle.generic_terms
-    f0 = terms(vbar_x, vbar_y, 0.0, thetabar)[1]
+    f0, f1 = vehicle.sway_terms(vbar_x, vbar_y, thetabar)
     if abs(vbar_x) >= vbar_x_floor:
-        divisor = vbar_x + terms(vbar_x, vbar_y, 1.0, thetabar)[1] - f0
+        divisor = vbar_x + f1
     else:
         v_div = math.copysign(vbar_x_floor, vbar_x)
-        divisor = v_div + terms(v_div, vbar_y, 1.0, thetabar)[1] - terms(v_div, vbar_y, 0.0, thetabar)[1]
+        divisor = v_div + vehicle.sway_terms(v_div, vbar_y, thetabar)[1]
     if divisor == 0.0:
         return 0.0
     return _clamp((a_y_b - f0) / divisor, omegabar_max)

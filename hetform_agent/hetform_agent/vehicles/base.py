@@ -108,6 +108,15 @@ class Vehicle(ABC):
     def generic_terms(self, v_x: float, v_y: float, omega: float, theta: float) -> tuple[float, float, float]:
         """(f_x, f_y, f_omega) of model (1)."""
 
+    def sway_terms(self, v_x: float, v_y: float, theta: float) -> tuple[float, float]:
+        """(f0, f1) with f_y(v_x, v_y, omega, theta) = f0 + f1 omega, for kinds whose f_y is affine
+        in omega (the vessels; used by the first-order feasible heading, ODE (7) with a_y = 0).
+
+        The default evaluates f_y at omega = 0 and 1; kinds override it with the closed form.
+        """
+        f0 = self.generic_terms(v_x, v_y, 0.0, theta)[1]
+        return f0, self.generic_terms(v_x, v_y, 1.0, theta)[1] - f0
+
     @abstractmethod
     def to_physical(self, tau1: float, tau2: float) -> tuple[float, float]:
         """Physical inputs (in ``actuator_names`` order) that realise (tau1, tau2)."""

@@ -77,6 +77,10 @@ class VesselDiagonal(SurgeYawInputs, Vehicle):
                 (-self.m11 * v_x * omega - self.d22 * power_damping(v_y, self.alpha22)) / self.m22,
                 (self._m_d * v_x * v_y - self.d33 * power_damping(omega, self.alpha33)) / self.m33)
 
+    def sway_terms(self, v_x: float, v_y: float, theta: float) -> tuple[float, float]:
+        """f_y = f0 + f1 omega of Sec. 5.2: f0 = -(d22/m22)|v_y|^alpha22 sign(v_y), f1 = -(m11/m22) v_x."""
+        return -self.d22 * power_damping(v_y, self.alpha22) / self.m22, -self.m11 * v_x / self.m22
+
     def plant_derivative(self, state: Sequence[float], actuators: Sequence[float],
                          disturbance: Sequence[float]) -> State:
         """Force-balance equations of the diagonal vessel (Appendix) with the kinematics of (1).
