@@ -13,23 +13,12 @@ import pytest
 from hetform_bringup import __version__, cli
 from hetform_bringup import check as C
 from hetform_bringup import scenario as S
+from scenario_texts import MINIMAL
 
 HERE = Path(__file__).resolve().parent
 CORPUS = sorted((HERE / "malformed").glob("*.yaml"))
 REPO = HERE.parents[1]
 
-MINIMAL = """
-vehicles:
-  vessel: {kind: vessel_diagonal, parameters: eq29}
-  robot: {kind: diff_drive, parameters: eq31}
-leader:
-  type: virtual
-  path: {type: sine}
-agents:
-  - {id: 1, vehicle: vessel, initial_pose: [-2.0, 1.0, 0.0], neighbors: [{id: 0, offset: [-2.0, 1.0]}]}
-  - {id: 2, vehicle: robot, initial_pose: [-2.0, -1.0, 0.0], neighbors: [{id: 1, offset: [0.0, -2.0]}]}
-timing: {duration_s: 5.0}
-"""
 
 
 def expected_messages(path: Path) -> list[str]:

@@ -11,21 +11,10 @@ import pytest
 from hetform_agent.expression import Expression
 from hetform_agent.vehicles import PARAMETER_SETS
 from hetform_bringup import scenario as S
+from scenario_texts import MINIMAL
 
 DOCS = Path(__file__).resolve().parents[2] / "docs" / "scenarios.md"
 
-MINIMAL = """
-vehicles:
-  vessel: {kind: vessel_diagonal, parameters: eq29}
-  robot: {kind: diff_drive, parameters: eq31}
-leader:
-  type: virtual
-  path: {type: sine}
-agents:
-  - {id: 1, vehicle: vessel, initial_pose: [-2.0, 1.0, 0.0], neighbors: [{id: 0, offset: [-2.0, 1.0]}]}
-  - {id: 2, vehicle: robot, initial_pose: [-2.0, -1.0, 0.0], neighbors: [{id: 1, offset: [0.0, -2.0]}]}
-timing: {duration_s: 5.0}
-"""
 
 
 def loads(text: str) -> S.Scenario:
