@@ -49,7 +49,8 @@ from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from hetform_agent.topics import (CLOCK_TOPIC, GNSS_TOPIC, GROUND_TRUTH_TOPIC, MARKERS_TOPIC, cmd_topic,
+from hetform_agent.topics import (CLOCK_TOPIC, GNSS_TOPIC, GROUND_TRUTH_TOPIC, MARKERS_TOPIC,
+                                  NO_SUBSCRIPTION_EVENTS, cmd_topic,
                                   motion_topic, neighbour_motion_topic, progress_topic, record_qos,
                                   relative_pose_topic, status_topic)
 from hetform_bringup.bag import DEFAULT_CHUNK_SIZE, BagError, BagWriter, QosSpec, header_stamp_ns
@@ -298,7 +299,8 @@ class RecorderNode(Node):
         with self._lock:
             channel = self._writer.add_channel(topic, type_name, [qos_spec(q) for q in offered])
         self._recorded[topic] = self.create_subscription(
-            msg_type, topic, self._callback(channel, topic == GROUND_TRUTH_TOPIC), subscription_qos(offered), raw=True)
+            msg_type, topic, self._callback(channel, topic == GROUND_TRUTH_TOPIC), subscription_qos(offered), raw=True,
+            event_callbacks=NO_SUBSCRIPTION_EVENTS)
 
     def _callback(self, channel: int, ground_truth: bool) -> Callable[[bytes, dict], None]:
         def on_message(data: bytes, info: dict) -> None:
