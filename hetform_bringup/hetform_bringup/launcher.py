@@ -24,11 +24,11 @@ import numpy as np
 
 from .check import load_checked
 from .params import SIMULATOR_NODE, agent_node_name, write_parameter_files
+from .report import SETTLING_THRESHOLD_M, settling_time
 from .scenario import Scenario, ScenarioError, resolve
 
 RUNS_DIR = Path("runs")
 EXIT_OK, EXIT_ERROR, EXIT_DIVERGED, EXIT_NODE_DIED, EXIT_INTERRUPTED = 0, 1, 3, 4, 130
-SETTLING_THRESHOLD_M = 0.1
 PROGRESS_PERIOD_S = 0.5
 LAUNCHER_PARTICIPANT = "launcher"
 """The launcher's ground-truth watch is a lockstep participant: its summary misses no step."""
@@ -142,11 +142,8 @@ class Summary:
 
     @property
     def settling_time_s(self) -> float | None:
-        """First time after which the RMS stays below 0.1 m (None: never)."""
-        above = np.flatnonzero(self.rms >= SETTLING_THRESHOLD_M)
-        if above.size == 0:
-            return float(self.t[0]) if self.t.size else None
-        return None if above[-1] + 1 >= self.t.size else float(self.t[above[-1] + 1])
+        """First time after which the RMS stays below 0.1 m (None: never), as `hetform report` computes it."""
+        return settling_time(self.t, self.rms, SETTLING_THRESHOLD_M) if self.t.size else None
 
     @property
     def max_error_m(self) -> float:
