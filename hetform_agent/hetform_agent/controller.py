@@ -21,10 +21,8 @@ blended complementarily, for noisy sensors).
 Modes (FormationStatus.mode): NOMINAL; HYBRID when law (25)'s Remark 3 branch is active;
 DEGRADED when a configured neighbour is not in use (dropped after its link timeout, or never
 heard) and the weights are renormalised; HOLD with no neighbour at all. DEGRADED outranks
-HYBRID. In HOLD the vehicle is brought to rest by
-tau1 = -f_x - k1 sat(v_x), tau2 = (-f_omega - k2 sat(omega)) / a_omega, i.e. v_x' = -k1 sat(v_x)
-and omega' = -k2 sat(omega) up to the disturbance (sway then decays through the vessel's damping
-or the robot's constraint v_y = d omega; this is no hover controller for a PVTOL). The formation
+HYBRID. In HOLD the vehicle is brought to rest actively by :func:`~hetform_agent.rest.rest_inputs`
+(v_x' = -k1 sat(v_x), omega' = -k2 sat(omega), within the actuator limits). The formation
 error, z and s are unknown there and reported as NaN; the feasible heading restarts, as on the
 first step, when a neighbour returns.
 
@@ -46,9 +44,10 @@ from .acceleration_filter import AccelerationLowPass
 from .disturbance_estimate import DisturbanceEstimate
 from .feedback_transformation import tau1_surge, tau2_yaw
 from .filters import FilteredDerivative
-from .laws import sat, sliding_variable, u1_remark3, u1_sliding, u2_angular
+from .laws import sliding_variable, u1_remark3, u1_sliding, u2_angular
 from .neighbours import FusionTerm, LinkBook, NeighbourSample, OwnMotion, fuse
 from .paths import wrap_angle
+from .rest import rest_inputs
 from .switching import SWITCHING_KINDS
 from .vehicles import Vehicle
 
@@ -203,7 +202,8 @@ class ControlOutput:
     (x, y [m], wrapped theta - thetabar [rad]); z: Eq. (8); s: Eq. (22); mode: :class:`Mode`;
     neighbors_used / weights_used: the fusion's neighbours and renormalised weights;
     saturated: a limit clipped the command; rejected: samples rejected this step;
-    thetabar, omegabar: the feasible trajectory (NaN in HOLD).
+    thetabar, omegabar: the feasible trajectory (NaN in HOLD); neighbors_age_s: per neighbour
+    used, the step time minus its sample's stamp [s] (a delay or a hold).
     """
 
     tau1: float
@@ -219,6 +219,7 @@ class ControlOutput:
     rejected: int
     thetabar: float
     omegabar: float
+    neighbors_age_s: tuple[float, ...] = ()
 
 
 _NAN3 = (math.nan, math.nan, math.nan)
@@ -274,14 +275,13 @@ class FormationController:
         links = self._links.update(own, samples)
         vehicle, cfg = self.vehicle, self.config
         in_use = self._accelerations.filter(links.samples, h) if cfg.accel_lowpass_s > 0.0 else links.samples
-        f_x, f_y, f_omega = vehicle.generic_terms(own.v_x, own.v_y, own.omega, own.heading)
         if not in_use:
             self._heading_live = False
-            tau1 = -f_x - cfg.k1 * sat(own.v_x, cfg.phi)
-            tau2 = (-f_omega - cfg.k2 * sat(own.omega, cfg.phi)) / vehicle.a_omega
+            tau1, tau2 = rest_inputs(vehicle, own.v_x, own.v_y, own.omega, own.heading, cfg.k1, cfg.k2, cfg.phi)
             return self._output(tau1, tau2, _NAN3, _NAN3, math.nan, Mode.HOLD, (), (), links.rejected,
                                 math.nan, math.nan)
 
+        f_x, f_y, f_omega = vehicle.generic_terms(own.v_x, own.v_y, own.omega, own.heading)
         terms = []
         for j, sample in in_use.items():
             weight, offset = self._offsets[j]
@@ -337,7 +337,8 @@ class FormationController:
         e_x, e_y = fusion.e_b
         formation_error = (c * e_x - s_h * e_y, s_h * e_x + c * e_y, wrap_angle(own.heading - heading.thetabar))
         out = self._output(tau1, tau2, formation_error, (z1, z2, z3), s, mode, fusion.neighbours,
-                           fusion.weights, links.rejected, heading.thetabar, heading.omegabar)
+                           fusion.weights, links.rejected, heading.thetabar, heading.omegabar,
+                           tuple(links.ages[j] for j in fusion.neighbours))
         if estimates is not None:
             # Anti-windup: the estimate must see the inputs the plant got, not the clipped-off excess.
             estimates[0].applied(z1, drift1, u1 + (out.tau1 - tau1))
@@ -346,7 +347,8 @@ class FormationController:
 
     def _output(self, tau1: float, tau2: float, formation_error: tuple[float, float, float],
                 z: tuple[float, float, float], s: float, mode: Mode, neighbours: tuple[int, ...],
-                weights: tuple[float, ...], rejected: int, thetabar: float, omegabar: float) -> ControlOutput:
+                weights: tuple[float, ...], rejected: int, thetabar: float, omegabar: float,
+                ages: tuple[float, ...] = ()) -> ControlOutput:
         """Map (tau1, tau2) to physical inputs, apply the actuator limits and pack the output."""
         u_a, u_b = self.vehicle.to_physical(tau1, tau2)
         lo, hi = self.config.actuator_min, self.config.actuator_max
@@ -359,7 +361,7 @@ class FormationController:
         if saturated:
             tau1, tau2 = self.vehicle.to_generic(clipped_a, clipped_b)
         return ControlOutput(tau1, tau2, (clipped_a, clipped_b), formation_error, z, s, mode, neighbours,
-                             weights, saturated, rejected, thetabar, omegabar)
+                             weights, saturated, rejected, thetabar, omegabar, ages)
 
 
 def controller_preset(name: str) -> dict[str, object]:

@@ -103,7 +103,8 @@ def formation_status(agent_id: int, stamp: int, output: ControlOutput, rejected_
                           z=[float(z) for z in output.z], s=float(output.s), mode=int(output.mode),
                           neighbors_used=[int(j) for j in output.neighbors_used],
                           weights_used=[float(w) for w in output.weights_used],
-                          rejected_messages=int(rejected_messages))
+                          rejected_messages=int(rejected_messages),
+                          neighbors_age_s=[float(a) for a in output.neighbors_age_s])
     msg.header.stamp = time_msg(stamp)
     msg.header.frame_id = "world"
     return msg

@@ -193,13 +193,16 @@ class LinkUpdate:
 
     samples: the neighbours in use, each extrapolated to the step time; held: those among them
     whose sample is not fresh this step; changed: the set in use differs from the last step's;
-    rejected: samples rejected this step (non-finite, stale or out of order, unknown id).
+    rejected: samples rejected this step (non-finite, stale or out of order, unknown id);
+    ages: per neighbour in use, the step time minus its sample's stamp [s] (the gap the
+    extrapolation bridges: a delay plus any hold).
     """
 
     samples: dict[int, NeighbourSample]
     held: tuple[int, ...]
     changed: bool
     rejected: int
+    ages: dict[int, float]
 
 
 class LinkBook:
@@ -207,8 +210,10 @@ class LinkBook:
 
     A sample is accepted when it is finite, carries a configured id and is strictly newer than
     the last one accepted from that neighbour. A neighbour without a fresh sample is held
-    (extrapolated with its velocity) while its last sample is at most ``link_timeout_s`` old,
-    then dropped; it is taken back as soon as a new sample is accepted.
+    (extrapolated with its velocity) while its last sample arrived at most ``link_timeout_s``
+    ago, then dropped; it is taken back as soon as a new sample is accepted. Silence is timed
+    from the arrival, not the stamp, so a link with a constant delay keeps delivering (its
+    samples are extrapolated over the delay) instead of being dropped as a break.
     """
 
     def __init__(self, neighbour_ids: Iterable[int], link_timeout_s: float) -> None:
@@ -220,6 +225,7 @@ class LinkBook:
             raise LinkTimeoutError(f"link_timeout_s must be finite and >= 0, got {link_timeout_s!r}")
         self._timeout_s = float(link_timeout_s)
         self._last: dict[int, NeighbourSample] = {}
+        self._arrived: dict[int, float] = {}
         self._in_use: tuple[int, ...] | None = None
         self._rejected_total: dict[int, int] = {}
 
@@ -231,6 +237,7 @@ class LinkBook:
     def reset(self) -> None:
         """Forget every sample (the counters are kept)."""
         self._last.clear()
+        self._arrived.clear()
         self._in_use = None
 
     def update(self, own: OwnMotion, samples: Mapping[int, NeighbourSample]) -> LinkUpdate:
@@ -250,13 +257,16 @@ class LinkBook:
                 rejected += 1
                 continue
             self._last[sample.id] = sample
+            self._arrived[sample.id] = own.t
             fresh.add(sample.id)
         in_use: dict[int, NeighbourSample] = {}
+        ages: dict[int, float] = {}
         for j in self._ids:
             last = self._last.get(j)
-            if last is not None and own.t - last.t <= self._timeout_s + _STAMP_TOLERANCE_S:
+            if last is not None and own.t - self._arrived[j] <= self._timeout_s + _STAMP_TOLERANCE_S:
                 in_use[j] = extrapolate(last, own)
+                ages[j] = own.t - last.t
         ids = tuple(in_use)
         changed = ids != self._in_use
         self._in_use = ids
-        return LinkUpdate(in_use, tuple(j for j in ids if j not in fresh), changed, rejected)
+        return LinkUpdate(in_use, tuple(j for j in ids if j not in fresh), changed, rejected, ages)

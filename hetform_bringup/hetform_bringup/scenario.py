@@ -45,6 +45,9 @@ DEFAULT_LINK_TIMEOUT_PERIODS = 3.0
 """link_timeout_s defaults to this many control periods (design-notes section 3)."""
 DEFAULT_MAX_SUBSTEP_S = 0.001
 DEFAULT_AGENT_TIMEOUT_S = 5.0
+DEFAULT_COMMAND_TIMEOUT_PERIODS = 5.0
+"""command_timeout_s (the actuator watchdog, docs/faults.md) defaults to this many control periods."""
+ON_COMMAND_TIMEOUT = ("zero", "hold")
 DEFAULT_OMEGA_MAX_RAD_S = 2.0
 """omega_M of Sec. 4 (|omega_i| <= omega_M) for the k1 condition when a scenario gives none."""
 PHI_PERIODS = 5.0
@@ -313,6 +316,8 @@ class Timing:
     link_timeout_s: float
     max_substep_s: float
     agent_timeout_s: float
+    command_timeout_s: float
+    on_command_timeout: Literal["zero", "hold"]
 
     @property
     def period_s(self) -> float:
@@ -704,7 +709,8 @@ class _Parser:
 
     def timing(self, value: object) -> Timing | None:
         m = self.mapping(value, "timing", required=("duration_s",), optional=(
-            "control_rate_hz", "mode", "link_timeout_s", "max_substep_s", "agent_timeout_s"))
+            "control_rate_hz", "mode", "link_timeout_s", "max_substep_s", "agent_timeout_s", "command_timeout_s",
+            "on_command_timeout"))
         if m is None:
             return None
         duration = self.number(m["duration_s"], "timing.duration_s", positive=True) if "duration_s" in m else None
@@ -715,9 +721,14 @@ class _Parser:
         substep = self.optional_number(m, "max_substep_s", "timing", DEFAULT_MAX_SUBSTEP_S, positive=True)
         agent_timeout = self.optional_number(m, "agent_timeout_s", "timing", DEFAULT_AGENT_TIMEOUT_S,
                                              positive=True)
+        command_timeout = self.optional_number(m, "command_timeout_s", "timing",
+                                               DEFAULT_COMMAND_TIMEOUT_PERIODS / rate, positive=True)
+        on_timeout = self.string(m.get("on_command_timeout", "zero"), "timing.on_command_timeout",
+                                 ON_COMMAND_TIMEOUT) or "zero"
         if duration is None:
             return None
-        return Timing(duration, rate, mode, link_timeout, substep, agent_timeout)  # type: ignore[arg-type]
+        return Timing(duration, rate, mode, link_timeout, substep, agent_timeout,  # type: ignore[arg-type]
+                      command_timeout, on_timeout)
 
     def vehicles(self, value: object) -> dict[str, VehicleSpec] | None:
         if not isinstance(value, dict) or not value:

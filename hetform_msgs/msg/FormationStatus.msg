@@ -12,3 +12,5 @@ uint8 mode
 uint32[] neighbors_used
 float64[] weights_used
 uint32 rejected_messages      # stale, out-of-order or non-finite inputs rejected so far
+float64[] neighbors_age_s     # per neighbors_used: t_k minus the stamp of the sample used [s] (> 0 under
+                              # a delay fault or while a silent link is held)

@@ -24,8 +24,10 @@ from hetform_agent.paths import PathError, make_path
 from hetform_agent.topics import MODES
 from hetform_agent.vehicles import VEHICLE_KINDS, VehicleParameterError, make_vehicle
 
-from .world import LEADER_ID, AgentConfig, EdgeConfig, FaultConfig, LeaderConfig, SensorNoise, WorldConfig
+from .world import COMMAND_TIMEOUT_ACTIONS, LEADER_ID, AgentConfig, EdgeConfig, FaultConfig, LeaderConfig, SensorNoise, WorldConfig
 
+COMMAND_TIMEOUT_PERIODS = 5.0
+"""Default ``command_timeout_s`` in control periods: a few missed commands, then the watchdog."""
 VIRTUAL_KIND = "virtual"
 """``agent_0.vehicle.kind`` of a virtual leader (it has no plant)."""
 
@@ -274,4 +276,16 @@ def read_world(node: Node | Mapping[str, Any], settings: RunSettings) -> WorldCo
                        control_period_s=settings.control_period_s,
                        max_substep_s=_positive(read.number("max_substep_s", 1e-3), "max_substep_s"),
                        max_speed_mps=_positive(read.number("max_speed_mps", 50.0), "max_speed_mps"),
-                       seed=read.integer("seed", 0))
+                       seed=read.integer("seed", 0), **_watchdog(read, settings))
+
+
+def _watchdog(read: _Reader, settings: RunSettings) -> dict[str, Any]:
+    """``command_timeout_s`` (default COMMAND_TIMEOUT_PERIODS periods) and ``on_command_timeout``."""
+    timeout = read.number("command_timeout_s", COMMAND_TIMEOUT_PERIODS * settings.control_period_s)
+    if timeout < 0.0:
+        raise SimulatorParameterError(f"parameter command_timeout_s must be >= 0, got {timeout:g}")
+    action = read.text("on_command_timeout", "zero")
+    if action not in COMMAND_TIMEOUT_ACTIONS:
+        raise SimulatorParameterError(f"parameter on_command_timeout must be one of"
+                                      f" {', '.join(COMMAND_TIMEOUT_ACTIONS)}, got {action!r}")
+    return {"command_timeout_s": timeout, "on_command_timeout": action}

@@ -13,8 +13,22 @@ Per control period t_k = k * control_period_s:
 Link faults act on one directed edge j -> i (so only agent i notices): ``break`` delivers
 nothing while active, ``loss`` drops each sample with probability ``value`` (one seeded
 numpy Generator per edge), ``delay`` delivers the sample taken ``value`` seconds earlier
-(rounded to whole control periods) with its original stamp. A fault is active for
-start_s <= t < end_s (end_s < 0: for ever). The same config gives bit-identical results.
+(rounded to whole control periods) with its original stamp; an edge never delivers a sample
+older than one it already delivered (at the onset of a delay it is silent until the delayed
+stream catches up). A fault is active for start_s <= t < end_s (end_s < 0: for ever). The same
+config gives bit-identical results.
+
+Liveness (docs/faults.md): a node's radio dies with it. ``set_silent(j, True)`` (the simulator
+node calls it when agent j's node stops answering or leaves the graph) makes every edge
+j -> i deliver nothing, exactly like a break of all of j's outgoing edges, until
+``set_silent(j, False)``. The ranging of j by i is i's own sensor and could go on, but the
+controller cannot use a relative pose without j's motion (Eq. (6) needs pdot_j), so the pair
+goes silent together and i sees a plain link loss.
+
+Actuator watchdog: a vehicle whose last valid command is older than ``command_timeout_s`` gets
+``on_command_timeout`` = ``zero`` (the drive stops pushing: every physical input 0) or ``hold``
+(the last command stays, the pre-watchdog behaviour). With zero input a vessel drifts to rest
+through its damping; the frictionless robot and the PVTOL models have none and coast.
 
 Sensor noise (:class:`SensorNoise`, per agent with a plant, off by default): white Gaussian noise
 on the agent's own motion (what it senses and also broadcasts to its neighbours) and on its
@@ -44,7 +58,11 @@ LEADER_ID = 0
 """The group leader's id (Sec. 2.3)."""
 
 FAULT_KINDS = ("break", "loss", "delay")
+COMMAND_TIMEOUT_ACTIONS = ("zero", "hold")
+"""What the actuator watchdog does to a vehicle whose command is too old."""
 
+_TIME_TOLERANCE_S = 1e-9
+"""Slack on the watchdog's age comparison so an age of exactly command_timeout_s is not too old."""
 _MIN_DESIRED_SPEED_MPS = 1e-6
 """Below this desired speed the heading component of the formation error is 0 (undefined)."""
 
@@ -181,6 +199,9 @@ class WorldConfig:
     :param max_substep_s: longest RK4 substep [s].
     :param max_speed_mps: a body speed above this is reported as divergence [m/s].
     :param seed: seed of the packet-loss and sensor-noise generators.
+    :param command_timeout_s: the actuator watchdog fires when a vehicle's last valid command
+        is older than this [s]; None: never (scripted worlds that step without commands).
+    :param on_command_timeout: ``zero`` (every physical input 0) or ``hold`` (keep the last).
     """
 
     agents: tuple[AgentConfig, ...]
@@ -191,6 +212,8 @@ class WorldConfig:
     max_substep_s: float = 1e-3
     max_speed_mps: float = 50.0
     seed: int = 0
+    command_timeout_s: float | None = None
+    on_command_timeout: Literal["zero", "hold"] = "zero"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -233,8 +256,8 @@ class Measurement(NamedTuple):
 
     :param own: each agent's own motion, by id (agents with a plant only).
     :param links: the link samples delivered at t, by edge (source, target).
-    :param links_up: per agent with a plant, the sources whose sample stamped t was delivered at t
-        (sorted; the ``links_up`` field of the agent's own motion).
+    :param links_up: per agent with a plant, the sources whose sample was delivered at t (sorted;
+        the ``links_up`` field of the agent's own motion; the sample's own stamp is in ``links``).
     :param gnss: a vehicle leader's world position, None for a virtual leader.
     """
 
@@ -312,6 +335,8 @@ class _Plant:
         self.actuator_min = config.actuator_min
         self.actuator_max = config.actuator_max
         self.command: tuple[float, float] = (0.0, 0.0)
+        self.commanded_at = 0.0
+        """When the last valid command was applied [s] (the start counts as a zero command)."""
         self.noise = config.noise
         # The spawn key keeps this stream apart from the per-edge loss generators [seed, j, i].
         self.rng = (np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(config.id,)))
@@ -340,6 +365,7 @@ class _Link:
         self.rng = np.random.default_rng([seed, config.source, config.target]) if self.losses else None
         depth = max((steps for _, steps in self.delays), default=0)
         self.history: deque[LinkSample] | None = deque(maxlen=depth + 1) if depth else None
+        self.last_delivered = -math.inf
 
     def broken(self, t: float) -> bool:
         """True while a break is active: the edge is out of force."""
@@ -359,6 +385,9 @@ class _Link:
         for loss in self.losses:
             if loss.active(t) and self.rng.random() < loss.value:
                 return None
+        if sample.t <= self.last_delivered:  # a delay began: the older samples are overtaken
+            return None
+        self.last_delivered = sample.t
         return sample
 
 
@@ -398,6 +427,9 @@ class World:
         self._divergence: Divergence | None = None
         self.rejected: dict[int, int] = {i: 0 for i in self._plants}
         """Number of rejected commands per agent."""
+        self._silent: set[int] = set()
+        self.timed_out: set[int] = set()
+        """Agents whose actuator watchdog holds them now (their command is older than command_timeout_s)."""
 
     @property
     def t(self) -> float:
@@ -418,6 +450,30 @@ class World:
         if plant is None:
             raise WorldError(f"agent {agent_id} has no plant (agents: {', '.join(map(str, self._plants))})")
         return plant
+
+    # -- liveness -------------------------------------------------------------------------------
+
+    def set_silent(self, agent_id: int, silent: bool) -> None:
+        """Agent j's node is dead (``silent``) or alive again: its outgoing edges deliver nothing meanwhile.
+
+        Takes effect from the next instant measured (the current one, once measured, is kept).
+
+        :raises WorldError: for an id that is no vehicle of the world.
+        """
+        self._plant(agent_id)
+        if silent:
+            self._silent.add(agent_id)
+        else:
+            self._silent.discard(agent_id)
+
+    @property
+    def silent(self) -> frozenset[int]:
+        """Agents whose broadcast is silenced now."""
+        return frozenset(self._silent)
+
+    def command_age(self, agent_id: int) -> float:
+        """How old agent i's last valid command is at the current instant [s]."""
+        return self.t - self._plant(agent_id).commanded_at
 
     # -- measurements ---------------------------------------------------------------------------
 
@@ -452,6 +508,7 @@ class World:
                 poses[i] = (x, y, theta, MotionSample(i, t, *(v + n for v, n in zip(m[2:], motion_noise))))
         links: dict[tuple[int, int], LinkSample] = {}
         links_up: dict[int, list[int]] = {i: [] for i in self._plants}
+        silent = self._silent
         for link in self._links:
             x_j, y_j, theta_j, motion_j = poses[link.source]
             x_i, y_i, theta_i, _ = poses[link.target]
@@ -463,13 +520,11 @@ class World:
                 slot = 3 * self._slot[(link.source, link.target)]
                 dx, dy, dtheta = dx + noise[slot], dy + noise[slot + 1], dtheta + noise[slot + 2]
             taken = LinkSample(link.source, link.target, t, dx, dy, wrap_angle(dtheta), motion_j)
+            # The history and the loss draws advance whether or not the source is silent.
             delivered = link.deliver(taken, t)
-            if delivered is not None:
+            if delivered is not None and link.source not in silent:
                 links[(link.source, link.target)] = delivered
-                # links_up promises messages stamped t: a delayed sample (older stamp) is
-                # delivered but not announced, so a lockstep agent never waits for it.
-                if delivered.t == t:
-                    links_up[link.target].append(link.source)
+                links_up[link.target].append(link.source)
         leader = self._plants.get(LEADER_ID)
         gnss = (leader.state[0], leader.state[1]) if leader is not None else None
         self._measurement = Measurement(t, {i: pose[3] for i, pose in poses.items() if i in self._plants},
@@ -506,7 +561,8 @@ class World:
 
         A command with a non-finite value, the wrong length or a value outside the agent's
         actuator limits never reaches the plant: it is rejected, counted in ``rejected`` and
-        the agent's last valid command is held; so is the last command of an agent that sent none.
+        the agent's last valid command is held; so is the last command of an agent that sent none,
+        until the actuator watchdog (``command_timeout_s``) applies ``on_command_timeout``.
 
         :param commands: physical inputs per agent id, in ``vehicle.actuator_names`` order.
         :returns: the rejected commands of this step (for the node to log).
@@ -525,9 +581,11 @@ class World:
             rejected = self._guard(plant, command, t0)
             if rejected is None:
                 plant.command = (float(command[0]), float(command[1]))
+                plant.commanded_at = t0
             else:
                 self.rejected[agent_id] += 1
                 events.append(rejected)
+        self._watchdog(t0)
         period, substep = self._period, self.config.max_substep_s
         for plant in self._plants.values():
             plant.state = integrate(plant.vehicle, plant.state, plant.command, t0, period, plant.disturbance, substep)
@@ -542,19 +600,32 @@ class World:
                 raise self._divergence
         return events
 
+    def _watchdog(self, t0: float) -> None:
+        """Apply ``on_command_timeout`` to every vehicle whose last valid command is too old at t0."""
+        timeout = self.config.command_timeout_s
+        if timeout is None:
+            return
+        for plant in self._plants.values():
+            if t0 - plant.commanded_at > timeout + _TIME_TOLERANCE_S:
+                self.timed_out.add(plant.id)
+                if self.config.on_command_timeout == "zero":
+                    plant.command = (0.0, 0.0)
+            else:
+                self.timed_out.discard(plant.id)
+
     # -- ground truth ---------------------------------------------------------------------------
 
     def weights_in_force(self, agent_id: int) -> dict[int, float]:
         """w_ij renormalised over agent i's edges that are not broken now (Eq. (5)).
 
-        Loss and delay do not change the weights. With every edge broken the nominal weights are
+        An edge from a silenced (dead) source counts as broken. Loss and delay do not change the weights. With every edge broken the nominal weights are
         kept, so the formation error still says how far the agent is from its place.
 
         :returns: source id -> weight, summing to 1; empty for the leader.
         """
         links = self._incoming.get(agent_id, [])
         t = self.t
-        live = [link for link in links if not link.broken(t)] or links
+        live = [link for link in links if not link.broken(t) and link.source not in self._silent] or links
         total = sum(link.weight for link in live)
         return {link.source: link.weight / total for link in live}
 
@@ -687,3 +758,10 @@ def _validate(config: WorldConfig) -> None:
             raise WorldConfigError(f"{where}: loss probability must be in [0, 1], got {fault.value}")
         if fault.kind == "delay" and fault.value < 0.0:
             raise WorldConfigError(f"{where}: delay must be non-negative, got {fault.value}")
+    if config.command_timeout_s is not None:
+        finite(config.command_timeout_s, "command_timeout_s")
+        if config.command_timeout_s < 0.0:
+            raise WorldConfigError(f"command_timeout_s must be >= 0, got {config.command_timeout_s}")
+    if config.on_command_timeout not in COMMAND_TIMEOUT_ACTIONS:
+        raise WorldConfigError(f"on_command_timeout must be one of {', '.join(COMMAND_TIMEOUT_ACTIONS)},"
+                               f" got {config.on_command_timeout!r}")

@@ -142,10 +142,15 @@ def test_delay_delivers_the_old_sample_with_its_stamp():
     fresh, _ = _run(_chain(n=2), 14)
     taken = {m.t: m.links[(0, 1)] for m, _ in fresh}
     for m, _ in delayed:
+        if 0.05 - 1e-9 <= m.t < 0.08 - 1e-9:
+            # The onset: 0.02 .. 0.04 are no newer than the 0.04 already delivered, so nothing arrives.
+            assert (0, 1) not in m.links and m.links_up[1] == ()
+            continue
         stamp = round(m.t - 0.03, 9) if 0.05 <= m.t < 0.1 else m.t
         expected = next(s for t, s in taken.items() if abs(t - stamp) < 1e-9)
         assert m.links[(0, 1)] == expected
-    assert any(m.links[(0, 1)].t < m.t for m, _ in delayed)
+        assert m.links_up[1] == (0,)  # a delayed sample is announced too (with its own stamp in links)
+    assert any(m.links[(0, 1)].t < m.t for m, _ in delayed if (0, 1) in m.links)
 
 
 def test_delay_longer_than_the_run_so_far_delivers_nothing():
@@ -408,3 +413,71 @@ def test_noise_presets_and_validation():
     for bad in (SensorNoise(velocity_mps=-0.01), SensorNoise(heading_rad=math.nan)):
         with pytest.raises(WorldConfigError, match=r"agent 0: noise (velocity_mps|heading_rad)"):
             World(_noisy(_chain(n=2), bad, only={0}))
+
+
+def test_a_silent_source_delivers_nothing_and_its_edges_leave_the_weights_until_it_is_back():
+    agents = tuple(AgentConfig(i, VESSEL, (2.0 * i, 0.0, 0.0)) for i in range(4))
+    edges = (EdgeConfig(1, 3, 1.0, ZERO), EdgeConfig(2, 3, 3.0, ZERO), EdgeConfig(0, 1, 1.0, ZERO))
+    world, twin = World(WorldConfig(agents, edges)), World(WorldConfig(agents, edges))
+    world.step({})
+    twin.step({})
+    world.set_silent(2, True)
+    m = world.measure()
+    assert set(m.links) == {(1, 3), (0, 1)} and m.links_up[3] == (1,)
+    assert world.silent == {2} and world.weights_in_force(3) == {1: 1.0}
+    # Only the radio is silent: the vehicle and everybody else's measurements are unchanged.
+    assert m.links[(1, 3)] == twin.measure().links[(1, 3)] and world.state(2) == twin.state(2)
+    world.step({})
+    twin.step({})
+    world.set_silent(2, False)
+    assert world.measure().links == twin.measure().links and world.weights_in_force(3) == {1: 0.25, 2: 0.75}
+    with pytest.raises(WorldError, match="agent 7 has no plant"):
+        world.set_silent(7, True)
+
+
+@pytest.mark.parametrize("action, after", [("zero", (0.0, 0.0)), ("hold", (2.0, 0.5))])
+def test_the_actuator_watchdog_applies_its_action_after_command_timeout_s(action, after):
+    config = WorldConfig((AgentConfig(0, VESSEL, (0.0, 0.0, 0.0)),), (), command_timeout_s=0.03,
+                         on_command_timeout=action)
+    world = World(config)
+    world.step({0: (2.0, 0.5)})  # applied at t = 0
+    applied = []
+    for _ in range(5):  # t = 0.01 .. 0.05: ages 0.01 .. 0.05
+        world.step({})
+        applied.append((world.ground_truth()[0].actuators, 0 in world.timed_out))
+    assert applied == [((2.0, 0.5), False)] * 3 + [(after, True)] * 2
+    assert world.command_age(0) == pytest.approx(0.06)
+    world.step({0: (1.0, 0.0)})
+    assert world.ground_truth()[0].actuators == (1.0, 0.0) and world.timed_out == set()
+
+
+def test_a_rejected_command_does_not_feed_the_watchdog():
+    world = World(WorldConfig((AgentConfig(0, VESSEL, (0.0, 0.0, 0.0)),), (), command_timeout_s=0.01))
+    world.step({0: (2.0, 0.5)})
+    world.step({0: (math.nan, 0.0)})  # age 0.01: held
+    assert world.ground_truth()[0].actuators == (2.0, 0.5)
+    world.step({0: (math.nan, 0.0)})  # age 0.02: a NaN is no command, the drive stops
+    assert world.ground_truth()[0].actuators == (0.0, 0.0) and world.timed_out == {0}
+
+
+def test_with_zero_input_a_vessel_drifts_to_rest_and_the_frictionless_robot_coasts():
+    agents = (AgentConfig(0, VESSEL, (0.0, 0.0, 0.0)), AgentConfig(1, ROBOT, (0.0, 5.0, 0.0)))
+    world = World(WorldConfig(agents, (), command_timeout_s=0.0))
+    vessel = make_vehicle("vessel_diagonal", "eq29")
+    push = vessel.to_physical(2.0, 0.0), ROBOT.to_physical(2.0, 0.0)
+    for _ in range(100):
+        world.step({0: push[0], 1: push[1]})
+    v0, v1 = world.state(0)[3], world.state(1)[3]
+    assert v0 > 0.1 and v1 > 0.1
+    for _ in range(1000):  # 10 s without a command: zero input from the first step on
+        world.step({})
+    assert world.state(0)[3] < 0.1 * v0
+    assert world.state(1)[3] == pytest.approx(v1, rel=1e-9)
+
+
+def test_command_timeout_settings_are_validated():
+    agents = (AgentConfig(0, VESSEL, (0.0, 0.0, 0.0)),)
+    with pytest.raises(WorldConfigError, match="^command_timeout_s must be >= 0, got -1"):
+        World(WorldConfig(agents, (), command_timeout_s=-1.0))
+    with pytest.raises(WorldConfigError, match="^on_command_timeout must be one of zero, hold, got 'coast'$"):
+        World(WorldConfig(agents, (), on_command_timeout="coast"))
