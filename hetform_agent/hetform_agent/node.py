@@ -126,17 +126,20 @@ class LockstepInbox(_Streams):
     """Inputs buffered by stamp; a step is released once complete (design-notes section 3).
 
     Step t_k is complete when the own motion stamped t_k is held, the leader's GNSS stamped t_k
-    too, and for every neighbour j in its ``links_up`` both of j's link messages stamped t_k,
-    finite or not (a non-finite one completes the step but is not used). An input stamped at
-    or before the last step released is stale: rejected (a re-send of it is ignored). So is a
-    link message still buffered when its step is released (j was not listed in links_up).
+    too, and for every neighbour j in its ``links_up`` both of j's link messages with the stamp
+    announced for j (t_k, or the older one of a delayed sample in ``links_stamps``), finite or
+    not (a non-finite one completes the step but is not used). An own motion or GNSS stamped at
+    or before the last step released is stale: rejected (a re-send of it is ignored); a link
+    message is judged against its own stream only, since a delayed one is older than the step
+    that uses it. A link message still buffered when its step is released and not used then
+    (j was not listed in links_up) is rejected.
     """
 
     def __init__(self, neighbour_ids: Iterable[int], needs_gnss: bool) -> None:
         """:param neighbour_ids: N_i. :param needs_gnss: the leader waits for its GNSS too."""
         super().__init__(neighbour_ids)
         self._needs_gnss = needs_gnss
-        self._own: dict[int, tuple[OwnMotion | None, tuple[int, ...]]] = {}
+        self._own: dict[int, tuple[OwnMotion | None, dict[int, int]]] = {}
         self._poses: dict[int, dict[int, Pose | None]] = {j: {} for j in self._ids}
         self._motions: dict[int, dict[int, OwnMotion | None]] = {j: {} for j in self._ids}
         self._gnss: dict[int, tuple[float, float] | None] = {}
@@ -144,16 +147,22 @@ class LockstepInbox(_Streams):
         """Stamp of the last step released [ns]."""
 
     def _admit(self, stream: Hashable, stamp: int, value: Any) -> bool:
-        if self.last_step is not None and stamp <= self.last_step:
+        if self.last_step is not None and stamp <= self.last_step and stream in ("own", "gnss"):
             if stamp != self._newest.get(stream):  # else a re-send of an input already used
                 self.rejected += 1
             return False
         return super()._admit(stream, stamp, value)
 
-    def add_own(self, stamp: int, motion: OwnMotion | None, links_up: Iterable[int]) -> None:
-        """The own motion stamped ``stamp`` [ns] (None: not finite) with its links_up."""
+    def add_own(self, stamp: int, motion: OwnMotion | None, links_up: Iterable[int],
+                links_stamps: Sequence[int] = ()) -> None:
+        """The own motion stamped ``stamp`` [ns] (None: not finite) with its links_up.
+
+        :param links_stamps: the stamp [ns] of each links_up entry's messages; empty: all ``stamp``.
+        """
         if self._admit("own", stamp, motion):
-            _put(self._own, stamp, (motion, tuple(sorted({int(j) for j in links_up} & self._ids))))
+            up = [int(j) for j in links_up]
+            stamps = [int(s) for s in links_stamps] if len(links_stamps) == len(up) else [stamp] * len(up)
+            _put(self._own, stamp, (motion, {j: s for j, s in sorted(zip(up, stamps)) if j in self._ids}))
 
     def add_pose(self, j: int, stamp: int, pose: Pose | None) -> None:
         """Neighbour j's relative pose stamped ``stamp`` [ns] (None: not finite)."""
@@ -173,7 +182,7 @@ class LockstepInbox(_Streams):
     def _complete(self, stamp: int) -> bool:
         if self._needs_gnss and stamp not in self._gnss:
             return False
-        return all(stamp in self._poses[j] and stamp in self._motions[j] for j in self._own[stamp][1])
+        return all(s in self._poses[j] and s in self._motions[j] for j, s in self._own[stamp][1].items())
 
     def take(self) -> StepInputs | None:
         """The oldest complete step (abandoning older incomplete ones), or None."""
@@ -185,15 +194,16 @@ class LockstepInbox(_Streams):
     def _release(self, stamp: int) -> StepInputs:
         own, links_up = self._own[stamp]
         samples: dict[int, NeighbourSample] = {}
-        for j in links_up:
-            pose, motion = self._poses[j].pop(stamp), self._motions[j].pop(stamp)
+        for j, used in links_up.items():
+            pose, motion = self._poses[j].pop(used), self._motions[j].pop(used)
             if pose is not None and motion is not None:
                 samples[j] = neighbour_sample(j, pose, motion)
         xy = self._gnss.get(stamp) if self._needs_gnss else None
-        for buffer in (*self._poses.values(), *self._motions.values()):
-            for s in [s for s in buffer if s <= stamp]:
-                if buffer.pop(s) is not None:  # valid but its neighbour was not listed: never used
-                    self.rejected += 1
+        for j in self._ids:
+            for buffer in (self._poses[j], self._motions[j]):
+                for s in [s for s in buffer if s <= stamp]:
+                    if buffer.pop(s) is not None:  # valid but not announced for this step: never used
+                        self.rejected += 1
         for buffer in (self._own, self._gnss):
             for s in [s for s in buffer if s <= stamp]:
                 del buffer[s]
@@ -214,8 +224,9 @@ class LatestInbox(_Streams):
         self._gnss_used: int | None = None
         self._last_step: int | None = None
 
-    def add_own(self, stamp: int, motion: OwnMotion | None, links_up: Iterable[int] = ()) -> None:
-        """The own motion stamped ``stamp`` [ns] (None: not finite); links_up is a lockstep field."""
+    def add_own(self, stamp: int, motion: OwnMotion | None, links_up: Iterable[int] = (),
+                links_stamps: Sequence[int] = ()) -> None:
+        """The own motion stamped ``stamp`` [ns] (None: not finite); links_up and links_stamps are lockstep fields."""
         if self._admit("own", stamp, motion) and motion is not None:
             self._own = (stamp, motion)
 
@@ -571,7 +582,8 @@ class AgentNode(Node):
         if cached is not None:
             self._cmd_pub.publish(cached)
             return
-        self._inbox.add_own(stamp, body_motion(msg) if msg.id == self._id else None, msg.links_up)
+        self._inbox.add_own(stamp, body_motion(msg) if msg.id == self._id else None, msg.links_up,
+                            [stamp_ns(s) for s in msg.links_stamps])
         self._drain()
 
     def _on_relative_pose(self, j: int, msg: RelativePose) -> None:

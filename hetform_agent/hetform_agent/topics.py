@@ -66,6 +66,10 @@ GNSS_TOPIC = "/agent_0/gnss"
 GROUND_TRUTH_TOPIC = "/sim/ground_truth"
 MARKERS_TOPIC = "/sim/markers"
 CLOCK_TOPIC = "/clock"
+AGENT_EVENTS_TOPIC = "/sim/agent_events"
+"""AgentEvent: deaths, rejoins and actuator-watchdog changes as the simulator saw them (recorded)."""
+NODE_EXITS_TOPIC = "/hetform/launcher/node_exits"
+"""AgentEvent EXITED: the launcher saw an agent's process end (the simulator reacts at once)."""
 
 
 def progress_topic(participant: str) -> str:

@@ -69,6 +69,17 @@ class AnswerBook:
         self._answered.add(agent_id)
         return counts, revived
 
+    def give_up(self, agent_id: int) -> bool:
+        """Stop waiting for ``agent_id`` now (its process is known to be gone).
+
+        :returns: True if it was live until now.
+        """
+        if agent_id in self.unresponsive:
+            return False
+        self.unresponsive.add(agent_id)
+        self.ever_unresponsive.add(agent_id)
+        return True
+
     def waiting(self) -> list[int]:
         """Live agents that have not answered the open step."""
         return [i for i in self.agent_ids if i not in self._answered and i not in self.unresponsive]

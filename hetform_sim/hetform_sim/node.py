@@ -42,6 +42,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 import rclpy
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -54,7 +55,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from visualization_msgs.msg import MarkerArray
 
 from hetform_agent import topics
-from hetform_msgs.msg import BodyMotion, ControlInput, GroundTruth, RelativePose
+from hetform_msgs.msg import AgentEvent, BodyMotion, ControlInput, GroundTruth, RelativePose
 
 from .lockstep import AnswerBook, ProgressGate
 from .markers import build_markers
@@ -166,7 +167,12 @@ class SimulatorNode(Node):
         self._last_reject_log: dict[int, float] = {}
         self._suppressed: dict[int, int] = {}
         self._final_outcome: RunOutcome | None = None
+        self._dead: dict[int, str] = {}
+        self._timed_out: set[int] = set()
+        self.deaths: list[tuple[float, int, str]] = []
+        """(t [s], agent, reason) of every death the simulator saw, in order."""
         self._create_endpoints()
+        self._create_liveness_endpoints()
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._created_at = time.monotonic()
         self._run_started_at: float | None = None
@@ -274,7 +280,12 @@ class SimulatorNode(Node):
         for agent_id, (publisher, msg) in self._motion_out.items():
             fill_motion(msg, measurement.own[agent_id], stamp)
             if lockstep:
-                msg.links_up = [j for j in measurement.links_up[agent_id] if (j, agent_id) in fresh]
+                up = measurement.links_up[agent_id]
+                msg.links_up = list(up)
+                # A delayed sample is announced with its own stamp, so the agent waits for it and uses it.
+                msg.links_stamps = ([] if all((j, agent_id) in fresh for j in up) else
+                                    [Time(sec=sec, nanosec=nsec) for sec, nsec in
+                                     (stamp_of(measurement.links[(j, agent_id)].t) for j in up)])
             publisher.publish(msg)
 
     def _resend(self, agent_id: int) -> None:
@@ -293,6 +304,7 @@ class SimulatorNode(Node):
     def _advance(self) -> None:
         """Apply this step's commands (guarded), integrate to t_{k+1}, publish the next step."""
         commands, self._pending = self._pending, {}
+        t0 = self.world.t
         try:
             rejected = self.world.step(commands)
         except Divergence as err:
@@ -302,6 +314,7 @@ class SimulatorNode(Node):
             self._finish(RunOutcome(EXIT_DIVERGED, str(err)))
             return
         self.steps += 1
+        self._report_watchdog(t0)
         for event in rejected:
             self._log_rejection(event)
         final = self.steps >= self.settings.steps
@@ -343,7 +356,7 @@ class SimulatorNode(Node):
         stamp = msg.header.stamp
         counts, revived = self._answers.answer(agent_id, (stamp.sec, stamp.nanosec) == self._stamp)
         if revived:
-            self.get_logger().info(f"agent {agent_id} is answering again at t = {self.world.t:.3f} s")
+            self._mark_alive(agent_id, "it answers again")
         if counts:
             self._pending[agent_id] = commanded_actuators(msg)
             if self._answers.complete():
@@ -371,13 +384,13 @@ class SimulatorNode(Node):
             gone = [i for i in waiting if self._cmd_subs[i].get_publisher_count() == 0]
             poll = self._answers.poll(now, gone)
             for agent_id, reason in poll.unresponsive:
-                self.get_logger().warning(
-                    f"agent {agent_id} unresponsive at t = {self.world.t:.3f} s ({reason}):"
-                    f" holding its last command, no longer waiting for it")
+                self._mark_dead(agent_id, reason)
             for agent_id in poll.resend:
                 self._resend(agent_id)
             self._poll_participants(now, self._gate.ahead_limit(self.steps + 1))
             self._try_advance()
+        elif self.phase is Phase.RUNNING:
+            self._check_realtime_liveness()
         elif self.phase is Phase.FINISHING:
             self._poll_participants(now, self.steps)
             self._check_finished()
@@ -386,6 +399,81 @@ class SimulatorNode(Node):
         gone = [n for n, sub in self._progress_subs.items() if sub.get_publisher_count() == 0]
         for name, reason in self._gate.poll(now, required, gone).unresponsive:
             self.get_logger().warning(f"participant {name} unresponsive ({reason}): no longer waiting for it")
+
+    # -- liveness (docs/faults.md) ---------------------------------------------------------------
+
+    def _create_liveness_endpoints(self) -> None:
+        self._events_pub = self.create_publisher(AgentEvent, topics.AGENT_EVENTS_TOPIC, topics.record_qos(),
+                                                 event_callbacks=topics.NO_PUBLISHER_EVENTS)
+        self._exits_sub = self.create_subscription(AgentEvent, topics.NODE_EXITS_TOPIC, self._on_node_exit,
+                                                   topics.record_qos(), event_callbacks=topics.NO_SUBSCRIPTION_EVENTS)
+
+    def _publish_event(self, agent_id: int, event: int, reason: str, t: float) -> None:
+        msg = AgentEvent(id=agent_id, event=event, reason=reason)
+        set_stamp(msg.header.stamp, stamp_of(t))
+        self._events_pub.publish(msg)
+
+    def _mark_dead(self, agent_id: int, reason: str) -> None:
+        """Agent j's node is gone: silence its broadcast (its radio died with it) and record the death."""
+        if agent_id in self._dead:
+            return
+        t = self.world.t
+        self._dead[agent_id] = reason
+        self.deaths.append((t, agent_id, reason))
+        self.world.set_silent(agent_id, True)
+        self._publish_event(agent_id, AgentEvent.DIED, reason, t)
+        self.get_logger().warning(f"agent {agent_id} dead at t = {t:.3f} s ({reason}): no longer waiting for it,"
+                                  f" its broadcast is silenced, its actuators go to the watchdog")
+
+    def _mark_alive(self, agent_id: int, reason: str) -> None:
+        """Agent j's node is back: relay its broadcast again from the next step."""
+        if self._dead.pop(agent_id, None) is None:
+            return
+        t = self.world.t
+        self.world.set_silent(agent_id, False)
+        self._publish_event(agent_id, AgentEvent.REJOINED, reason, t)
+        self.get_logger().info(f"agent {agent_id} rejoined at t = {t:.3f} s ({reason})")
+
+    def _on_node_exit(self, msg: AgentEvent) -> None:
+        """The launcher saw agent j's process end: act at once instead of after agent_timeout_s."""
+        agent_id = int(msg.id)
+        if msg.event != AgentEvent.EXITED or agent_id not in self._cmd_subs:
+            return
+        reason = f"its process ended: {msg.reason}"
+        if self.phase is Phase.STARTING:
+            self._complete(RunOutcome(EXIT_FAILED, f"agent {agent_id} is gone before the start ({reason}):"
+                                                   f" not starting without it"))
+        elif self.phase is Phase.RUNNING:
+            if self._lockstep:
+                self._answers.give_up(agent_id)
+            self._mark_dead(agent_id, reason)
+            if self._lockstep:
+                self._try_advance()
+
+    def _check_realtime_liveness(self) -> None:
+        """Realtime: j is alive while its cmd publisher exists and its command is fresh (no watchdog)."""
+        for agent_id, sub in self._cmd_subs.items():
+            gone = sub.get_publisher_count() == 0
+            stale = agent_id in self.world.timed_out
+            if gone or stale:
+                self._mark_dead(agent_id, "its cmd publisher left the graph" if gone else
+                                f"no command for {self.world.config.command_timeout_s:g} s")
+            elif agent_id in self._dead:
+                self._mark_alive(agent_id, "its commands are fresh again")
+
+    def _report_watchdog(self, t0: float) -> None:
+        """Publish the actuator watchdog's changes of the step that started at t0."""
+        now = self.world.timed_out
+        if now == self._timed_out:
+            return
+        action = self.world.config.on_command_timeout
+        timeout = self.world.config.command_timeout_s
+        for agent_id in sorted(now - self._timed_out):
+            self._publish_event(agent_id, AgentEvent.COMMAND_TIMEOUT,
+                                f"no valid command for more than {timeout:g} s: {action}", t0)
+        for agent_id in sorted(self._timed_out - now):
+            self._publish_event(agent_id, AgentEvent.COMMAND_RESUMED, "a valid command arrived", t0)
+        self._timed_out = set(now)
 
     # -- start and end --------------------------------------------------------------------------
 
@@ -448,9 +536,10 @@ class SimulatorNode(Node):
     def _summary(self, outcome: RunOutcome) -> str:
         rejected = ", ".join(f"agent {i}: {n}" for i, n in self.world.rejected.items() if n) or "none"
         unresponsive = ", ".join(f"agent {i}" for i in sorted(self.unresponsive)) or "none"
+        deaths = ", ".join(f"agent {i} at t = {t:.2f} s ({why})" for t, i, why in self.deaths) or "none"
         return (f"run {outcome.message}: {self.steps} steps to t = {self.world.t:.3f} s at {self.step_rate:.1f}"
                 f" steps per wall second; rejected commands: {rejected}; unresponsive: {unresponsive};"
-                f" re-sends: {self.resends}")
+                f" deaths: {deaths}; re-sends: {self.resends}")
 
     def _complete(self, outcome: RunOutcome) -> None:
         self.phase = Phase.DONE

@@ -276,9 +276,27 @@ def test_lockstep_inbox_abandons_a_step_overtaken_by_a_complete_one():
     assert (step.stamp, step.samples, step.gnss) == (20, {}, (2e-8, (1.0, 2.0)))
     inbox.add_gnss(20, (1.0, 2.0))  # a re-send of what was used: ignored, not counted
     assert inbox.rejected == 0 and inbox.take() is None
-    inbox.add_pose(1, 10, (0.0, 0.0, 0.0))  # too late for the abandoned step: stale
-    inbox.add_gnss(15, (1.0, 2.0))
-    assert inbox.rejected == 2
+    # Too late for the abandoned step, but a later step may still announce it (a delay): kept ...
+    inbox.add_pose(1, 10, (0.0, 0.0, 0.0))
+    inbox.add_gnss(15, (1.0, 2.0))  # stale
+    assert inbox.rejected == 1
+    inbox.add_own(30, rest(30), [])
+    inbox.add_gnss(30, (1.0, 2.0))
+    assert inbox.take().stamp == 30
+    assert inbox.rejected == 2  # ... and counted once step 30 is released without it
+
+
+def test_lockstep_inbox_waits_for_and_uses_a_delayed_pair_announced_with_its_stamp():
+    inbox = LockstepInbox([1, 2], needs_gnss=False)
+    inbox.add_own(30, rest(30), [1, 2], [10, 30])  # 1's sample is delayed by 20 ns, 2's is fresh
+    inbox.add_pose(2, 30, (3.0, 4.0, 0.0))
+    inbox.add_motion(2, 30, rest(30))
+    inbox.add_pose(1, 10, (1.0, 2.0, 0.0))
+    assert inbox.take() is None  # 1's motion stamped 10 is still missing
+    inbox.add_motion(1, 10, rest(10))
+    step = inbox.take()
+    assert (step.stamp, step.samples[1].t, step.samples[2].t) == (30, rest(10).t, rest(30).t)
+    assert inbox.rejected == 0
 
 
 def test_latest_inbox_pairs_halves_by_stamp_and_rejects_out_of_order():

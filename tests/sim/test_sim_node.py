@@ -156,13 +156,21 @@ def test_agent_leaving_the_graph_is_given_up_without_waiting_for_the_timeout():
     assert result.sim.outcome.exit_code == EXIT_OK
     assert result.sim.unresponsive == {1}
     assert result.wall_s < 30.0
-    held = [tuple(m.vehicles[1].actuators) for m in result.truths if stamp_seconds(m.header.stamp) > 0.3]
-    assert held and all(a == (0.01, 0.012) for a in held)
+    # Its last command (answering 0.29) is held for command_timeout_s (5 periods by default), then
+    # the actuator watchdog zeroes it: applied from 0.35 on, i.e. in the ground truth from 0.36.
+    applied = {round(stamp_seconds(m.header.stamp), 9): tuple(m.vehicles[1].actuators) for m in result.truths}
+    assert [applied[k / 100] for k in range(31, 36)] == [(0.01, 0.012)] * 5
+    assert all(applied[k / 100] == (0.0, 0.0) for k in range(36, 101))
+    # Its radio died with it: agent 2 hears nothing of agent 1 after the step it died in.
+    assert max(unique_by_stamp(result.agents[2].links[("relative_pose", 1)])) == 0.3
+    assert max(unique_by_stamp(result.agents[2].links[("motion", 1)])) == 0.3
+    assert [(round(t, 9), i) for t, i, _ in result.sim.deaths] == [(0.3, 1)]
 
 
 def test_an_agent_that_recovers_is_waited_for_again():
     commands = {1: robot_command}
-    result = run(chain(0.5, agent_timeout_s=1.0), lambda c: chain_agents(c, commands, agent_1={"silent": (0.1, 0.2)}))
+    # The actuator watchdog is out of the way here (its own tests are in test_world.py).
+    result = run(chain(0.5, agent_timeout_s=1.0, command_timeout_s=1.0), lambda c: chain_agents(c, commands, agent_1={"silent": (0.1, 0.2)}))
     assert result.sim.outcome.exit_code == EXIT_OK and result.sim.unresponsive == {1}
     applied = {round(stamp_seconds(m.header.stamp), 9): tuple(m.vehicles[1].actuators) for m in result.truths}
     # Silent at 0.10 .. 0.19: the 0.09 answer is held. Its 0.20 answer revives it, but may come
@@ -213,13 +221,16 @@ def test_packet_loss_rate_is_close_to_the_configured_one():
     assert len(unique_by_stamp(result.agents[2].links[("relative_pose", 1)])) == 200
 
 
-def test_delayed_edge_delivers_old_samples_and_is_not_in_links_up():
+def test_delayed_edge_delivers_old_samples_announced_with_their_stamps():
     fault = {"faults.kind": ["delay"], "faults.source": [0], "faults.target": [1], "faults.start_s": [0.0],
              "faults.end_s": [-1.0], "faults.value": [0.05]}
     agent1 = run(chain(0.3, **fault)).agents[1]
     stamps = sorted(unique_by_stamp(agent1.links[("relative_pose", 0)]))
     assert stamps == [k / 100 for k in range(25)]
-    assert all(list(m.links_up) == [] for m in agent1.motions)
+    for t, m in unique_by_stamp(agent1.motions).items():
+        # Step k announces the sample of step k - 5 with its stamp (nothing before there is one).
+        announced = [round(stamp_seconds(s), 9) for s in m.links_stamps]
+        assert (list(m.links_up), announced) == (([0], [round(t - 0.05, 9)]) if t >= 0.05 - 1e-9 else ([], []))
 
 
 def test_non_finite_and_out_of_limit_commands_never_reach_a_plant():
@@ -285,16 +296,18 @@ def _graph(context, params):
 
 
 def test_publishes_exactly_the_topics_of_the_graph(ros_context):
-    common = {topics.CLOCK_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.MARKERS_TOPIC}
+    # Liveness: the simulator reports deaths and watchdog changes and hears the launcher's process exits.
+    common = {topics.CLOCK_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.MARKERS_TOPIC, topics.AGENT_EVENTS_TOPIC}
     published, subscribed = _graph(ros_context, virtual_leader())
     assert published == common | {topics.motion_topic(1), topics.relative_pose_topic(1, 0),
                                   topics.neighbour_motion_topic(1, 0)}
-    assert subscribed == {topics.cmd_topic(1)}
+    assert subscribed == {topics.cmd_topic(1), topics.NODE_EXITS_TOPIC}
     published, subscribed = _graph(ros_context, {**chain(), "participants": ["recorder"], "markers_rate_hz": 0.0})
-    assert published == {topics.CLOCK_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.GNSS_TOPIC} | {
-        topics.motion_topic(i) for i in range(3)} | {
+    assert published == {topics.CLOCK_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.GNSS_TOPIC,
+                         topics.AGENT_EVENTS_TOPIC} | {topics.motion_topic(i) for i in range(3)} | {
         f(i, j) for j, i in ((0, 1), (1, 2)) for f in (topics.relative_pose_topic, topics.neighbour_motion_topic)}
-    assert subscribed == {topics.cmd_topic(i) for i in range(3)} | {topics.progress_topic("recorder")}
+    assert subscribed == {topics.cmd_topic(i) for i in range(3)} | {topics.progress_topic("recorder"),
+                                                                     topics.NODE_EXITS_TOPIC}
 
 
 def test_markers_at_their_rate_by_kind():
