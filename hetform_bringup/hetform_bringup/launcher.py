@@ -26,6 +26,7 @@ from .check import load_checked
 from .params import SIMULATOR_NODE, agent_node_name, write_parameter_files
 from .report import SETTLING_THRESHOLD_M, settling_time
 from .scenario import Scenario, ScenarioError, resolve
+from .timeline import AgentEventRecord, mode_periods, timeline_lines
 
 RUNS_DIR = Path("runs")
 EXIT_OK, EXIT_ERROR, EXIT_DIVERGED, EXIT_NODE_DIED, EXIT_INTERRUPTED = 0, 1, 3, 4, 130
@@ -184,7 +185,10 @@ class GroundTruthWatch:
 
     def __init__(self) -> None:
         self.report_progress = lambda stamp: None
+        self.announce_exit = lambda agent_id, reason: None
         self._lock = threading.Lock()
+        self._events: list[AgentEventRecord] = []
+        self._modes: dict[int, tuple[list[float], list[int]]] = {}
         self._t: list[float] = []
         self._rms: list[float] = []
         self.first_wall: float | None = None
@@ -205,6 +209,30 @@ class GroundTruthWatch:
             if self.first_wall is None:
                 self.first_wall = now
             self.last_wall = now
+
+    def on_agent_event(self, msg) -> None:
+        """Subscription callback of /sim/agent_events."""
+        with self._lock:
+            self._events.append(AgentEventRecord(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, int(msg.id),
+                                                 int(msg.event), msg.reason))
+
+    def on_status(self, agent_id: int, msg) -> None:
+        """Subscription callback of /agent_<i>/status: only the mode is kept (for the fault timeline)."""
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        with self._lock:
+            stamps, modes = self._modes.setdefault(agent_id, ([], []))
+            if not stamps or t > stamps[-1]:
+                stamps.append(t)
+                modes.append(int(msg.mode))
+
+    def timeline(self, dt: float) -> list[str]:
+        """Every death, watchdog, HOLD and DEGRADED period so far (:mod:`hetform_bringup.timeline`)."""
+        from .report import mode_names
+        with self._lock:
+            events = sorted(self._events, key=lambda e: (e.t, e.agent))
+            modes = {i: (np.array(s), np.array(m)) for i, (s, m) in self._modes.items()}
+            end = self._t[-1] if self._t else 0.0
+        return timeline_lines(events, mode_periods(modes, dt, mode_names()), end, dt)
 
     @property
     def latest(self) -> tuple[float, float] | None:
@@ -257,8 +285,8 @@ class Progress:
             sys.stderr.write("\n")
 
 
-def _watch_node(context, watch: GroundTruthWatch):
-    """Node ``/hetform/launcher``: the watch's subscription and its participant progress."""
+def _watch_node(context, watch: GroundTruthWatch, agent_ids: Sequence[int] = ()):
+    """Node ``/hetform/launcher``: the watch's subscriptions, its participant progress and process exits."""
     from rclpy.clock import Clock, ClockType
     from rclpy.node import Node
 
@@ -282,7 +310,27 @@ def _watch_node(context, watch: GroundTruthWatch):
             timer.cancel()
 
     timer = node.create_timer(0.05, announce, clock=Clock(clock_type=ClockType.STEADY_TIME))
+    _watch_faults(node, watch, agent_ids)
     return node
+
+
+def _watch_faults(node, watch: GroundTruthWatch, agent_ids: Sequence[int]) -> None:
+    """The watch's fault side: agent events and statuses in (the timeline), process exits out."""
+    from hetform_agent.topics import (AGENT_EVENTS_TOPIC, NODE_EXITS_TOPIC, NO_PUBLISHER_EVENTS,
+                                      NO_SUBSCRIPTION_EVENTS, record_qos, status_topic)
+    from hetform_msgs.msg import AgentEvent, FormationStatus
+
+    exits = node.create_publisher(AgentEvent, NODE_EXITS_TOPIC, record_qos(), event_callbacks=NO_PUBLISHER_EVENTS)
+
+    def announce_exit(agent_id: int, reason: str) -> None:
+        exits.publish(AgentEvent(id=agent_id, event=AgentEvent.EXITED, reason=reason))
+
+    watch.announce_exit = announce_exit
+    node.create_subscription(AgentEvent, AGENT_EVENTS_TOPIC, watch.on_agent_event, record_qos(),
+                             event_callbacks=NO_SUBSCRIPTION_EVENTS)
+    for i in agent_ids:
+        node.create_subscription(FormationStatus, status_topic(i), lambda msg, i=i: watch.on_status(i, msg),
+                                 record_qos(), event_callbacks=NO_SUBSCRIPTION_EVENTS)
 
 
 # -- process per node -------------------------------------------------------------------------
@@ -331,7 +379,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print) -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     rclpy.init(context=context, domain_id=plan.domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
     watch = GroundTruthWatch()
-    node = _watch_node(context, watch)
+    node = _watch_node(context, watch, scenario.node_ids)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     logs = plan.run_dir / "logs"
@@ -353,17 +401,25 @@ def run_processes(plan: RunPlan, progress: Progress, report=print) -> int:
             for agent, at_s in list(stops.items()):
                 if latest is not None and latest[0] >= at_s:
                     group.kill(f"agent_{agent}")
+                    watch.announce_exit(agent, "stopped by the scenario (stop_agent)")
                     report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault stop_agent)")
                     del stops[agent]
             for child, exit_code in group.unexpected_exits():
                 if child.name not in reported and child.name != "sim":
                     reported.add(child.name)
+                    if child.name.startswith("agent_"):
+                        watch.announce_exit(int(child.name[len("agent_"):]), kill_signal_name(exit_code))
                     t = f"{latest[0]:.2f} s" if latest else "start"
                     report(f"error: {child.name} died ({kill_signal_name(exit_code)}) at t = {t}: "
                            f"{child.last_log_line() or 'no output'}; the others continue")
                     code = EXIT_NODE_DIED
         sim_code = sim.poll()
-        if sim_code != 0:
+        if sim_code < 0:
+            latest = watch.latest
+            code = EXIT_ERROR
+            report(f"error: the simulator was {kill_signal_name(sim_code)} at t = "
+                   f"{f'{latest[0]:.2f} s' if latest else 'start'}: the run is incomplete; stopping every node")
+        elif sim_code != 0:
             reason = sim.last_log_line() or kill_signal_name(sim_code)
             code = EXIT_DIVERGED if sim_code == EXIT_DIVERGED else EXIT_ERROR
             report(f"error: simulator ended with {kill_signal_name(sim_code)}: {reason}")
@@ -410,7 +466,7 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print) -> int:
     rclpy.init(context=context, domain_id=plan.domain_id)
     executor = make_executor(scenario.timing.mode, context, message_info=plan.bag is not None)
     watch = GroundTruthWatch()
-    nodes = [_watch_node(context, watch)]
+    nodes = [_watch_node(context, watch, scenario.node_ids)]
     code = EXIT_OK
     recorder = None
     try:
@@ -436,6 +492,7 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print) -> int:
                     executor.remove_node(agents[agent])
                     agents[agent].destroy_node()
                     nodes.remove(agents[agent])
+                    watch.announce_exit(agent, "stopped by the scenario (stop_agent)")
                     report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault stop_agent)")
                     del stops[agent]
         outcome = sim.done.result()
@@ -468,6 +525,10 @@ def _as_parameters(values: dict) -> list:
 def _print_summary(plan: RunPlan, watch: GroundTruthWatch, report) -> None:
     for line in watch.summary(plan.scenario.timing.duration_s).lines():
         report(line)
+    timeline = watch.timeline(plan.scenario.timing.period_s)
+    report("faults: " + ("none" if not timeline else f"{len(timeline)} entries (docs/faults.md)"))
+    for line in timeline:
+        report(f"  {line}")
     if plan.bag is not None and (plan.bag / "metadata.yaml").exists():
         import yaml
         info = yaml.safe_load((plan.bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]

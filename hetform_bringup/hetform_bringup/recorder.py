@@ -49,7 +49,7 @@ from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from hetform_agent.topics import (CLOCK_TOPIC, GNSS_TOPIC, GROUND_TRUTH_TOPIC, MARKERS_TOPIC,
+from hetform_agent.topics import (AGENT_EVENTS_TOPIC, CLOCK_TOPIC, GNSS_TOPIC, GROUND_TRUTH_TOPIC, MARKERS_TOPIC,
                                   NO_SUBSCRIPTION_EVENTS, cmd_topic,
                                   motion_topic, neighbour_motion_topic, progress_topic, record_qos,
                                   relative_pose_topic, status_topic)
@@ -86,6 +86,7 @@ _T = {
     "markers": "visualization_msgs/msg/MarkerArray", "motion": "hetform_msgs/msg/BodyMotion",
     "pose": "hetform_msgs/msg/RelativePose", "cmd": "hetform_msgs/msg/ControlInput",
     "status": "hetform_msgs/msg/FormationStatus", "gnss": "geometry_msgs/msg/PointStamped",
+    "events": "hetform_msgs/msg/AgentEvent",
 }
 
 
@@ -99,7 +100,7 @@ def graph_topics(node_ids: Iterable[int], edges: Iterable[tuple[int, int]], vehi
     :param markers: the simulator publishes ``/sim/markers``.
     :returns: (topic, 'pkg/msg/Type') pairs.
     """
-    topics = [(CLOCK_TOPIC, _T["clock"]), (GROUND_TRUTH_TOPIC, _T["gt"])]
+    topics = [(CLOCK_TOPIC, _T["clock"]), (GROUND_TRUTH_TOPIC, _T["gt"]), (AGENT_EVENTS_TOPIC, _T["events"])]
     if markers:
         topics.append((MARKERS_TOPIC, _T["markers"]))
     if vehicle_leader:

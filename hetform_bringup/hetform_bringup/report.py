@@ -11,8 +11,11 @@ weights in force) and from the recording itself, never from what the agents beli
   topics separately, since link faults drop those on purpose), and gaps in the publishers'
   DDS sequence numbers where a topic had one publisher;
 - the real-time factor: simulated span / wall span of the ground truth as received.
-The time spent in each controller mode is the one number taken from the agents' own
-``/agent_<i>/status``, and is labelled so.
+The time spent in each controller mode is taken from the agents' own ``/agent_<i>/status``,
+and is labelled so. The fault timeline (:mod:`hetform_bringup.timeline`, docs/faults.md) lists
+every death, rejoin and actuator watchdog the simulator recorded on ``/sim/agent_events``, the
+agents' HOLD and DEGRADED periods, and the true speed of each vehicle involved at that instant
+and at the end (a dead robot with zero input coasts: its model is frictionless).
 
 ``load_run`` turns a bag into plain numpy arrays (:class:`RunData`); the metrics are pure
 functions of those arrays, shared with ``plot.py``.
@@ -32,11 +35,12 @@ import numpy as np
 import yaml
 from rclpy.serialization import deserialize_message
 
-from hetform_agent.topics import GROUND_TRUTH_TOPIC
+from hetform_agent.topics import AGENT_EVENTS_TOPIC, GROUND_TRUTH_TOPIC
 from hetform_bringup.bag import BagError, BagReader, header_stamp_ns, stamp_first
 from hetform_bringup.interfaces import msg_definition
 from hetform_bringup.recorder import ATTACHMENT_KEY, SCENARIO_ATTACHMENT, WALL_END_KEY, WALL_START_KEY
-from hetform_msgs.msg import FormationStatus, GroundTruth
+from hetform_bringup.timeline import AgentEventRecord, mode_periods, timeline_lines
+from hetform_msgs.msg import AgentEvent, FormationStatus, GroundTruth
 
 SETTLING_THRESHOLD_M = 0.1
 LINK_DEBOUNCE_STEPS = 3  # the default link_timeout: shorter drops are packet loss, not a link event
@@ -84,6 +88,7 @@ class RunData:
     scenario_text: str | None
     custom_data: dict[str, str] = field(default_factory=dict)
     name: str = ""
+    events: tuple[AgentEventRecord, ...] = ()
 
     @property
     def followers(self) -> np.ndarray:
@@ -144,6 +149,7 @@ def load_run(bag: str | Path) -> RunData:
         sequences: dict[str, list[int]] = {t: [] for t in reader.topics}
         truths: list[GroundTruth] = []
         statuses: dict[int, list[tuple[int, int]]] = {}
+        events: list[AgentEventRecord] = []
         for m in reader.messages():
             sequences[m.topic].append(m.sequence)
             if m.topic in stamped:
@@ -153,6 +159,10 @@ def load_run(bag: str | Path) -> RunData:
             elif (match := _STATUS.match(m.topic)) is not None:
                 status = deserialize_message(m.data, FormationStatus)
                 statuses.setdefault(int(match.group(1)), []).append((header_stamp_ns(m.data), status.mode))
+            elif m.topic == AGENT_EVENTS_TOPIC:
+                event = deserialize_message(m.data, AgentEvent)
+                events.append(AgentEventRecord(header_stamp_ns(m.data) * 1e-9, int(event.id), int(event.event),
+                                               event.reason))
         text = _scenario_text(reader)
         custom, counts, name = dict(reader.custom_data), reader.counts, reader.path.name
         publishers = {t: len(info.qos) for t, info in reader.topics.items()}
@@ -189,7 +199,7 @@ def load_run(bag: str | Path) -> RunData:
                    stamps={t: np.array(v, dtype=np.int64) for t, v in stamps.items()},
                    sequences={t: np.array(v, dtype=np.int64) for t, v in sequences.items()},
                    publishers=publishers, counts=counts, scenario_text=text, custom_data=custom,
-                   name=scenario_name(text, name))
+                   name=scenario_name(text, name), events=tuple(sorted(events, key=lambda e: (e.t, e.agent))))
 
 
 # --- metrics: pure functions of arrays --------------------------------------------------------
@@ -302,6 +312,25 @@ def check_times(run: RunData, times: Sequence[float]) -> list[float]:
     return list(times)
 
 
+def speed(run: RunData, agent: int, t_s: float) -> float:
+    """The true speed of ``agent``'s vehicle [m/s] at the step nearest ``t_s`` (backward difference of positions)."""
+    n, k = run.ids.index(agent), max(1, run.index(t_s))
+    return float(math.hypot(run.x[k, n] - run.x[k - 1, n], run.y[k, n] - run.y[k - 1, n]) / (run.t[k] - run.t[k - 1]))
+
+
+def fault_timeline(run: RunData) -> dict:
+    """Deaths, rejoins, watchdogs (simulator) and HOLD / DEGRADED periods (agents), with the vehicles' speeds."""
+    periods = mode_periods(run.modes, run.dt, mode_names())
+    involved = {e.agent: e.t for e in reversed(run.events)} | {p.agent: p.start_s for p in reversed(periods)}
+    speeds = {str(i): {"at_s": t, "speed_mps": speed(run, i, t), "end_speed_mps": speed(run, i, float(run.t[-1]))}
+              for i, t in sorted(involved.items()) if i in run.ids and len(run.t) > 1}
+    return {"source": f"{AGENT_EVENTS_TOPIC} (the simulator) and the agents' own status (modes)",
+            "events": [{"t_s": e.t, "agent": e.agent, "event": int(e.event), "reason": e.reason} for e in run.events],
+            "periods": [{"agent": p.agent, "mode": p.mode, "start_s": p.start_s, "end_s": p.end_s} for p in periods],
+            "lines": timeline_lines(run.events, periods, float(run.t[-1]), run.dt),
+            "vehicle_speed": speeds}
+
+
 # --- the report -----------------------------------------------------------------------------
 
 def make_report(run: RunData, checkpoints: Sequence[float] | None = None,
@@ -354,6 +383,7 @@ def make_report(run: RunData, checkpoints: Sequence[float] | None = None,
         "final_rms_m": float(rms["p"][-1]),
         "link_events": [{"t_s": e.t, "source": e.source, "target": e.target, "up": e.up}
                         for e in link_events(t, run.link_up)],
+        "faults": fault_timeline(run),
         "modes_s": {"source": "the agents' own /agent_<i>/status (self-reported)",
                     "agents": {str(i): time_in_modes(s, m, run.dt, names) for i, (s, m) in run.modes.items()}},
         "messages": {
@@ -391,6 +421,11 @@ def format_report(report: dict) -> str:
                  f"max after settling {num(h['max_after_settling_rad'], 'rad')}")
     for e in report["link_events"]:
         lines.append(f"link {e['source']} -> {e['target']} {'back' if e['up'] else 'lost'} at {e['t_s']:.2f} s")
+    faults = report["faults"]
+    lines += ["", f"faults ({faults['source']}):"] + [f"  {line}" for line in faults["lines"] or ["none"]]
+    for agent, v in faults["vehicle_speed"].items():
+        lines.append(f"  agent {agent} speed: {v['speed_mps']:.3f} m/s at {v['at_s']:.2f} s, "
+                     f"{v['end_speed_mps']:.3f} m/s at the end")
     lines += ["", f"time in controller mode ({report['modes_s']['source']}):"]
     for agent, modes in report["modes_s"]["agents"].items():
         lines.append(f"  agent {agent}: " + ", ".join(f"{m} {v:.2f} s" for m, v in modes.items()))

@@ -353,6 +353,8 @@ class SimulatorNode(Node):
         if not self._lockstep:
             self._pending[agent_id] = commanded_actuators(msg)
             return
+        if agent_id in self._dead and self._cmd_subs[agent_id].get_publisher_count() == 0:
+            return  # still queued from a node that has left the graph: no sign of life
         stamp = msg.header.stamp
         counts, revived = self._answers.answer(agent_id, (stamp.sec, stamp.nanosec) == self._stamp)
         if revived:
