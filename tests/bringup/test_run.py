@@ -24,6 +24,7 @@ from hetform_bringup.processes import process_exists
 from hetform_bringup.report import load_run
 from hetform_bringup.scenario import resolve
 from hetform_bringup.testing import wait_for
+from launched import children as _children, cmdline as _cmdline, launch as _launch
 
 pytestmark = pytest.mark.timeout(300)
 
@@ -63,38 +64,6 @@ def test_example2_triangle_converges_by_35_s(tmp_path, domain_id, capfd):
     t, rms = rms_series(tmp_path / "run" / "bag")
     assert t[-1] == pytest.approx(60.0)
     assert np.all(rms[t >= 35.0] < 0.1), f"RMS {rms[t >= 35.0].max():.3f} m after 35 s"
-
-
-def _launch(args: list[str], tmp_path: Path, domain_id: int) -> subprocess.Popen:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
-    return subprocess.Popen([sys.executable, "-m", "hetform_bringup.cli", "run", *args, "--domain", str(domain_id),
-                             "--run-dir", str(tmp_path / "run")], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, cwd=tmp_path)
-
-
-def _children(pid: int) -> list[int]:
-    """Every descendant of ``pid`` (from /proc)."""
-    parents: dict[int, list[int]] = {}
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            parents.setdefault(ppid, []).append(int(entry.name))
-    out, todo = [], [pid]
-    while todo:
-        for child in parents.get(todo.pop(), []):
-            out.append(child)
-            todo.append(child)
-    return out
-
-
-def _cmdline(pid: int) -> str:
-    try:
-        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-    except OSError:
-        return ""
 
 
 def test_quickstart_process_per_node(tmp_path, domain_id):

@@ -1,0 +1,181 @@
+"""Faults end to end (docs/faults.md): dead nodes go silent, nobody follows a ghost, nothing hangs.
+
+Every assertion on the formation comes from the recorded ground truth; waits are on conditions
+with bounded timeouts (the machine may be loaded), and every test checks that no process of
+the run is left behind.
+"""
+from __future__ import annotations
+
+import os
+import re
+import signal
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rclpy.node import Node
+
+from hetform_bringup.processes import process_exists
+from hetform_bringup.report import load_run, make_report
+from hetform_bringup.scenario import resolve
+from hetform_bringup.testing import wait_for
+from launched import children, cmdline, launch
+
+pytestmark = pytest.mark.timeout(900)
+
+HOLD, DEGRADED = 3, 2
+AGENT_TIMEOUT_S = 5.0  # the scenarios' default timing.agent_timeout_s
+
+
+def _clock(ros_context, executor) -> list[float]:
+    """The simulated time of every ground truth the test sees, appended as it arrives."""
+    from hetform_agent.topics import GROUND_TRUTH_TOPIC
+    from hetform_msgs.msg import GroundTruth
+
+    probe = Node("probe", context=ros_context)
+    seen: list[float] = []
+    probe.create_subscription(GroundTruth, GROUND_TRUTH_TOPIC,
+                              lambda m: seen.append(m.header.stamp.sec + m.header.stamp.nanosec * 1e-9), 10)
+    executor.add_node(probe)
+    return seen
+
+
+def _agent_pid(launcher_pid: int, agent_id: int) -> int | None:
+    found = [c for c in children(launcher_pid) if f"--id {agent_id} " in cmdline(c) + " "]
+    return found[0] if found else None
+
+
+def _no_process_left(pids: list[int]) -> None:
+    assert wait_for(lambda: not any(process_exists(p) for p in pids), 15), \
+        [(p, cmdline(p)) for p in pids if process_exists(p)]
+
+
+def _with_faults(tmp_path: Path, name: str, faults: str) -> Path:
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(resolve(name).read_text() + f"\nfaults:\n{faults}")
+    return path
+
+
+def test_example2_agent_4_sigkilled_early_agent_3_renormalises_and_agent_5_holds(tmp_path, domain_id, ros_context,
+                                                                                   executor):
+    seen = _clock(ros_context, executor)
+    proc = launch(["example2_triangle", "--duration", "40", "--topics", "/sim/ground_truth", "/sim/agent_events",
+                   "/agent_3/status", "/agent_5/status"], tmp_path, domain_id)
+    try:
+        assert wait_for(lambda: _agent_pid(proc.pid, 4) and seen and seen[-1] >= 2.0, 300), "not under way"
+        pids = children(proc.pid)
+        os.kill(_agent_pid(proc.pid, 4), signal.SIGKILL)
+        killed_at, wall = seen[-1], time.monotonic()
+        # No hang: the others go on well within agent_timeout_s + 1 s of wall time.
+        assert wait_for(lambda: seen[-1] >= killed_at + 0.05, AGENT_TIMEOUT_S + 1.0), time.monotonic() - wall
+        out, _ = proc.communicate(timeout=800)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    _no_process_left(pids)
+    assert proc.returncode == 4, out  # a node died; the run went to its end
+    run = load_run(tmp_path / "run" / "bag")
+    assert run.t[-1] == pytest.approx(40.0)
+    deaths = [e for e in run.events if e.event == 0]
+    assert [e.agent for e in deaths] == [4] and killed_at <= deaths[0].t < 10.0
+    assert deaths[0].reason == "its process ended: killed by SIGKILL"
+    died = deaths[0].t
+    # Agent 3's true error w.r.t. agent 1 alone (d31 = (t/12 - 10, 10 - t/12)), from the recorded poses.
+    col = {i: n for n, i in enumerate(run.ids)}
+    e3 = np.hypot(run.x[:, col[3]] - run.x[:, col[1]] - (run.t / 12 - 10),
+                  run.y[:, col[3]] - run.y[:, col[1]] - (10 - run.t / 12))
+    assert np.allclose(e3[run.t > died + 0.01], np.hypot(*run.error[run.t > died + 0.01, col[3], :2].T))
+    assert e3[-1] < 0.1 and e3[0] > 1.0, e3[-1]
+    e = run.error[:, [col[1], col[2], col[3]], :2]
+    rms = np.sqrt(np.mean(np.sum(e * e, axis=2), axis=1))
+    assert rms[-1] < 0.1, rms[-1]
+    for agent, mode in ((3, DEGRADED), (5, HOLD)):  # after the link timeout (3 periods)
+        stamps, modes = run.modes[agent]
+        assert np.all(modes[stamps > died + 0.05] == mode) and not np.any(modes[stamps < died] == mode)
+    report = make_report(run)
+    assert report["faults"]["vehicle_speed"]["5"]["end_speed_mps"] < 0.02  # HOLD brought it to rest
+    summary = re.search(r"^  agent 4 died at t = ([\d.]+) s \(its process ended: killed by SIGKILL\)$", out, re.M)
+    hold = re.search(r"^  agent 5 HOLD from ([\d.]+) s to the end$", out, re.M)
+    assert summary and hold, out
+    assert float(summary.group(1)) == pytest.approx(died, abs=0.006)
+    assert died < float(hold.group(1)) <= died + 0.06
+
+
+def test_example1_agent_4_stopped_before_the_breaks_agent_10_holds_and_the_others_converge(tmp_path, domain_id,
+                                                                                              capfd):
+    from hetform_bringup.cli import main as hetform
+
+    scenario = _with_faults(tmp_path, "example1_pentagram", '  - {type: link_break, edge: "5->6", at_s: 5.0}\n'
+                            '  - {type: link_break, edge: "4->9", at_s: 5.0}\n'
+                            "  - {type: stop_agent, id: 4, at_s: 3.0}\n")
+    code = hetform(["run", str(scenario), "--in-process", "--controller-preset", "precise", "--duration", "32",
+                    "--run-dir", str(tmp_path / "run"), "--domain", str(domain_id), "--topics", "/sim/ground_truth",
+                    "/sim/agent_events", "/agent_9/status", "/agent_10/status"])
+    out = capfd.readouterr().out
+    assert code == 0, out
+    run = load_run(tmp_path / "run" / "bag")
+    died = next(e.t for e in run.events if e.event == 0 and e.agent == 4)
+    assert 3.0 <= died < 3.25  # the simulator runs at most participant_window (20) steps ahead
+    stamps, modes = run.modes[10]
+    assert np.all(modes[stamps > died + 0.05] == HOLD) and not np.any(modes[stamps < died] == HOLD)
+    assert make_report(run)["faults"]["vehicle_speed"]["10"]["end_speed_mps"] < 0.02
+    others = [n for n, i in enumerate(run.ids) if i not in (0, 4, 10)]
+    e = run.error[:, others, :2]
+    rms = np.sqrt(np.mean(np.sum(e * e, axis=2), axis=1))
+    assert np.all(rms[run.t >= 30.0] < 0.1), rms[run.t >= 30.0].max()
+    assert re.search(r"^  agent 10 HOLD from [\d.]+ s to the end$", out, re.M), out
+
+
+def test_an_agent_killed_before_the_start_fails_the_run_with_a_clear_message(tmp_path, domain_id):
+    proc = launch(["quickstart"], tmp_path, domain_id)
+    try:
+        assert wait_for(lambda: _agent_pid(proc.pid, 2), 60)
+        pids = children(proc.pid)
+        os.kill(_agent_pid(proc.pid, 2), signal.SIGKILL)
+        out, _ = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    _no_process_left(pids)
+    assert proc.returncode == 1, out
+    assert "error: agent_2 died (killed by SIGKILL) at t = start" in out
+    assert re.search(r"^error: simulator ended with exit code 1: .*agent 2 is gone before the start \(its process"
+                     r" ended: killed by SIGKILL\): not starting without it$", out, re.M), out
+
+
+def test_a_sigkilled_simulator_ends_the_run_with_an_error_and_a_readable_bag(tmp_path, domain_id, ros_context,
+                                                                               executor):
+    seen = _clock(ros_context, executor)
+    proc = launch(["quickstart", "--duration", "600"], tmp_path, domain_id)
+    try:
+        assert wait_for(lambda: seen and seen[-1] >= 1.0, 120), "not under way"
+        pids = children(proc.pid)
+        sim = [p for p in pids if " node sim " in cmdline(p)]
+        assert len(sim) == 1
+        os.kill(sim[0], signal.SIGKILL)
+        out, _ = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    _no_process_left(pids)
+    assert proc.returncode == 1, out
+    assert re.search(r"^error: the simulator was killed by SIGKILL at t = [\d.]+ s: the run is incomplete;"
+                     r" stopping every node$", out, re.M), out
+    run = load_run(tmp_path / "run" / "bag")  # the recorder finalised it on the stop
+    assert run.t[-1] >= 1.0 and len(run.t) == round(run.t[-1] / run.dt) + 1
+
+
+def test_a_sigkilled_launcher_leaves_no_process_behind(tmp_path, domain_id, ros_context, executor):
+    seen = _clock(ros_context, executor)
+    proc = launch(["quickstart", "--duration", "600"], tmp_path, domain_id)
+    try:
+        assert wait_for(lambda: seen and seen[-1] >= 1.0, 120), "not under way"
+        pids = children(proc.pid)
+        assert len(pids) >= 4  # simulator, two agents, recorder
+        proc.send_signal(signal.SIGKILL)
+        proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    _no_process_left(pids)
