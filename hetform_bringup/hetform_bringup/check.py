@@ -510,10 +510,6 @@ def fault_problems(scenario: Scenario) -> list[Problem]:
                                     f" the run ends (duration_s = {_num(duration)})"))
         if fault.kind in ("packet_loss", "delay") and fault.value == 0.0:
             problems.append(Problem("warning", fault.where, f"a {fault.kind} of 0 has no effect"))
-        if fault.kind == "delay" and fault.value >= scenario.timing.link_timeout_s:
-            problems.append(Problem("warning", fault.where, f"a delay of {_num(fault.value)} s is not"
-                                    f" below link_timeout_s = {_num(scenario.timing.link_timeout_s)}:"
-                                    " the neighbour will be dropped as lost"))
     breaks = [f for f in scenario.faults if f.kind == "link_break" and f.start_s < duration]
     reported: set[int] = set()
     connected = reachable(scenario)

@@ -250,8 +250,8 @@ def test_link_breaks_that_cut_followers_off_and_faults_without_effect():
         "t.yaml: faults: warning: from t = 3 s agent 1 is cut off from the leader by link breaks and will hold",
         "t.yaml: faults: warning: from t = 3 s agent 2 is cut off from the leader by link breaks and will hold"]
     assert "t.yaml: faults[1]: warning: a packet_loss of 0 has no effect" in lines
-    assert ("t.yaml: faults[2]: warning: a delay of 0.05 s is not below link_timeout_s = 0.03: the neighbour"
-            " will be dropped as lost") in lines
+    # A delay longer than link_timeout_s is no break: silence is timed from arrival (docs/faults.md).
+    assert not any("faults[2]" in line for line in lines)
     assert "t.yaml: faults[3]: warning: starts at 7 s, after the run ends (duration_s = 5)" in lines
 
 

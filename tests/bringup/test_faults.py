@@ -52,8 +52,11 @@ def _no_process_left(pids: list[int]) -> None:
 
 
 def _with_faults(tmp_path: Path, name: str, faults: str) -> Path:
+    """Shipped scenario ``name`` with the fault entries ``faults`` added to its own."""
+    text = resolve(name).read_text()
     path = tmp_path / f"{name}.yaml"
-    path.write_text(resolve(name).read_text() + f"\nfaults:\n{faults}")
+    path.write_text(text.replace("\nfaults:\n", f"\nfaults:\n{faults}") if "\nfaults:\n" in text
+                    else text + f"\nfaults:\n{faults}")
     return path
 
 
@@ -106,9 +109,7 @@ def test_example1_agent_4_stopped_before_the_breaks_agent_10_holds_and_the_other
                                                                                               capfd):
     from hetform_bringup.cli import main as hetform
 
-    scenario = _with_faults(tmp_path, "example1_pentagram", '  - {type: link_break, edge: "5->6", at_s: 5.0}\n'
-                            '  - {type: link_break, edge: "4->9", at_s: 5.0}\n'
-                            "  - {type: stop_agent, id: 4, at_s: 3.0}\n")
+    scenario = _with_faults(tmp_path, "example1_pentagram", "  - {type: stop_agent, id: 4, at_s: 3.0}\n")
     code = hetform(["run", str(scenario), "--in-process", "--controller-preset", "precise", "--duration", "32",
                     "--run-dir", str(tmp_path / "run"), "--domain", str(domain_id), "--topics", "/sim/ground_truth",
                     "/sim/agent_events", "/agent_9/status", "/agent_10/status"])
@@ -179,3 +180,68 @@ def test_a_sigkilled_launcher_leaves_no_process_behind(tmp_path, domain_id, ros_
         if proc.poll() is None:
             proc.kill()
     _no_process_left(pids)
+
+
+def test_example2_with_a_50_ms_delay_on_0_to_1_converges_in_lockstep_and_agent_1_shows_the_delay(tmp_path, domain_id,
+                                                                                                 capfd):
+    from rclpy.serialization import deserialize_message
+
+    from hetform_bringup.bag import BagReader
+    from hetform_bringup.cli import main as hetform
+    from hetform_msgs.msg import FormationStatus
+
+    scenario = _with_faults(tmp_path, "example2_triangle", '  - {type: delay, edge: "0->1", seconds: 0.05}\n')
+    code = hetform(["run", str(scenario), "--in-process", "--duration", "40", "--run-dir", str(tmp_path / "run"),
+                    "--domain", str(domain_id), "--topics", "/sim/ground_truth", "/agent_1/status"])
+    assert code == 0, capfd.readouterr().out
+    run = load_run(tmp_path / "run" / "bag")
+    rms = np.sqrt(np.mean(np.sum(run.error[:, run.followers, :2] ** 2, axis=2), axis=1))
+    assert np.all(rms[run.t >= 35.0] < 0.1), rms[run.t >= 35.0].max()
+    with BagReader(tmp_path / "run" / "bag") as bag:
+        statuses = [deserialize_message(m.data, FormationStatus) for m in bag.messages(["/agent_1/status"])]
+    # From the first delayed sample on (step 5), agent 1 uses the leader's sample of 50 ms before: never a break.
+    later = [s for s in statuses if s.header.stamp.sec + s.header.stamp.nanosec * 1e-9 >= 0.05 - 1e-9]
+    assert len(later) == 3995 and all(list(s.neighbors_used) == [0] and s.mode != DEGRADED for s in later)
+    assert all(s.neighbors_age_s[0] == pytest.approx(0.05, abs=1e-9) for s in later)
+
+
+def test_a_restarted_agent_rejoins_and_its_links_come_back(tmp_path, domain_id, ros_context, executor):
+    """Agent 1 of quickstart is killed (agent 2, its only neighbour's follower, holds), then started
+    again by hand with `hetform node agent`: the simulator relays it again and agent 2 follows again."""
+    import subprocess
+    import sys
+
+    from hetform_agent.topics import AGENT_EVENTS_TOPIC, record_qos, status_topic
+    from hetform_msgs.msg import AgentEvent, FormationStatus
+
+    seen = _clock(ros_context, executor)
+    probe = Node("probe_faults", context=ros_context)
+    events: list[tuple[int, int]] = []
+    modes: list[tuple[float, int]] = []
+    probe.create_subscription(AgentEvent, AGENT_EVENTS_TOPIC, lambda m: events.append((m.id, m.event)), record_qos())
+    probe.create_subscription(FormationStatus, status_topic(2), lambda m: modes.append(
+        (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.mode)), record_qos())
+    executor.add_node(probe)
+    proc = launch(["quickstart", "--duration", "600", "--no-record"], tmp_path, domain_id)
+    again = None
+    try:
+        assert wait_for(lambda: _agent_pid(proc.pid, 1) and seen and seen[-1] >= 1.0, 120), "not under way"
+        pids = children(proc.pid)
+        os.kill(_agent_pid(proc.pid, 1), signal.SIGKILL)
+        assert wait_for(lambda: (1, 0) in events and modes and modes[-1][1] == HOLD, 60), (events, modes[-1:])
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
+        again = subprocess.Popen([sys.executable, "-m", "hetform_bringup.cli", "node", "agent", "--scenario",
+                                  "quickstart", "--id", "1"], env=env, stdout=subprocess.DEVNULL,
+                                 stderr=subprocess.STDOUT)
+        assert wait_for(lambda: (1, 1) in events, 120), events  # REJOINED
+        rejoined_at = seen[-1]
+        assert wait_for(lambda: modes[-1][0] > rejoined_at + 0.1 and modes[-1][1] != HOLD, 60), modes[-1:]
+    finally:
+        for p in (again, proc):
+            if p is not None and p.poll() is None:
+                p.send_signal(signal.SIGINT)
+                try:
+                    p.communicate(timeout=60)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+    _no_process_left(pids + ([again.pid] if again else []))

@@ -368,6 +368,21 @@ def test_realtime_mode_steps_on_the_wall_clock():
     assert motions and all(list(m.links_up) == [] for m in motions)
 
 
+def test_realtime_an_agent_without_fresh_commands_is_silenced_and_rejoins():
+    # Agent 1 does not answer 0.4 <= t < 0.8: its command ages past command_timeout_s (5 periods, 0.1 s).
+    result = run(chain(1.5, mode="realtime", control_rate_hz=50.0),
+                 lambda c: chain_agents(c, mode="realtime", agent_1={"silent": (0.4, 0.8)}))
+    assert result.sim.outcome.exit_code == EXIT_OK
+    deaths = [(t, why) for t, i, why in result.sim.deaths if i == 1]
+    assert deaths and deaths[0][1] == "no command for 0.1 s" and 0.5 <= deaths[0][0] < 0.9, deaths
+    heard = sorted(unique_by_stamp(result.agents[2].links[("relative_pose", 1)]))
+    # Silenced from its death until its commands are fresh again, then relayed again.
+    assert not [t for t in heard if deaths[0][0] + 0.05 < t < 0.8]
+    assert [t for t in heard if t > 0.9]
+    applied = {round(stamp_seconds(m.header.stamp), 9): tuple(m.vehicles[1].actuators) for m in result.truths}
+    assert (0.0, 0.0) in [applied[t] for t in applied if 0.55 < t < 0.8]  # the watchdog zeroed it meanwhile
+
+
 def test_startup_timeout_names_the_missing_agents():
     result = run(chain(0.5, startup_timeout_s=0.5),
                  lambda c: {i: StandinAgent(c, i, n) for i, n in ((0, []), (1, [0]))}, recorder=False)
