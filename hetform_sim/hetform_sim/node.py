@@ -12,9 +12,17 @@ with names and QoS from :mod:`hetform_agent.topics` (which says why each QoS was
 - ``/agent_0/gnss`` (PointStamped, frame "world"), vehicle leader only;
 - ``/agent_<i>/motion`` (BodyMotion) of every agent with a plant, last in each step, whose
   ``links_up`` lists (lockstep) the neighbours whose two link messages stamped t_k were sent;
-- ``/sim/markers`` (MarkerArray) every ``markers_rate_hz`` of simulated time.
+- ``/sim/markers`` (MarkerArray) every ``markers_rate_hz`` of simulated time;
+- ``/sim/agent_events`` (AgentEvent): each agent's death, rejoin and actuator watchdog changes.
 It subscribes to ``/agent_<i>/cmd`` (ControlInput; the ``actuators`` are applied, tau1/tau2
-ignored) and to ``/hetform/<name>/progress`` (rosgraph_msgs/Clock) of each participant.
+ignored), to ``/hetform/<name>/progress`` (rosgraph_msgs/Clock) of each participant and to
+``/hetform/launcher/node_exits`` (AgentEvent EXITED: an agent's process ended).
+
+Liveness (docs/faults.md): an agent is alive in lockstep while it answers (it is given up when
+its cmd publisher leaves the graph, when the launcher reports its process gone, or after
+``agent_timeout_s``), in realtime while its cmd publisher exists and its command is fresh. A
+dead agent's broadcast is silenced in the world (its neighbours lose the link); it rejoins
+when it answers again. An agent gone before the start fails the start gate at once.
 
 Lockstep is a state machine driven by callbacks plus a short wall timer, never a blocking
 loop, so it runs alone or in one executor with in-process agents:

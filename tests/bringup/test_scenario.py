@@ -154,10 +154,20 @@ def test_quickstart_is_small_short_and_starts_near_its_formation():
 # Defaults and forms
 
 
+def test_actuator_watchdog_keys():
+    sc = loads(MINIMAL.replace("timing: {duration_s: 5.0}",
+                               "timing: {duration_s: 5.0, command_timeout_s: 0.2, on_command_timeout: hold}"))
+    assert (sc.timing.command_timeout_s, sc.timing.on_command_timeout) == (0.2, "hold")
+    assert errors_of(MINIMAL.replace("timing: {duration_s: 5.0}",
+                                     "timing: {duration_s: 5.0, on_command_timeout: brake}")) == [
+        "t.yaml: timing.on_command_timeout: unknown value 'brake' (known: zero, hold)"]
+
+
 def test_defaults():
     sc = loads(MINIMAL)
     assert (sc.timing.control_rate_hz, sc.timing.mode, sc.linear_law) == (100.0, "lockstep", "remark3")
     assert sc.timing.link_timeout_s == pytest.approx(0.03) and sc.timing.max_substep_s == 0.001
+    assert (sc.timing.command_timeout_s, sc.timing.on_command_timeout) == (pytest.approx(0.05), "zero")
     g = sc.agents[0].gains
     assert (g.lambda_, g.k1, g.k2, g.c, g.phi) == (-1.0, 3.0, 3.0, 3.0, 0.05)
     assert sc.bounds.omega_max_rad_s == S.DEFAULT_OMEGA_MAX_RAD_S

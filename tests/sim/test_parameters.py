@@ -42,6 +42,7 @@ def test_defaults_and_integer_values_are_accepted(ros_context):
     assert edge.offset.evaluate(24.0)[0] == ((-1.0, -8.0))
     assert world.faults == () and world.leader.type == "vehicle"
     assert not world.agents[0].noise.active
+    assert (world.command_timeout_s, world.on_command_timeout) == (pytest.approx(0.05), "zero")  # 5 periods
 
 
 def test_sensor_noise_per_agent(ros_context):
@@ -82,6 +83,8 @@ def test_faults_are_read_as_a_table(ros_context):
     ({"edges.offset_y": ["t +"]}, "parameters edges.offset_*: edge 0->1:"),
     ({"leader.type": "virtual"}, "parameter agent_0.vehicle.kind must be 'virtual' for a virtual leader"),
     ({"participants": ["re corder"]}, "parameter participants: 're corder' is not a valid name"),
+    ({"command_timeout_s": -0.5}, "parameter command_timeout_s must be >= 0, got -0.5"),
+    ({"on_command_timeout": "coast"}, "parameter on_command_timeout must be one of zero, hold, got 'coast'"),
 ])
 def test_bad_parameters_raise_one_readable_error(ros_context, change, message):
     params = {k: v for k, v in _minimal(**change).items() if v is not None}
