@@ -46,8 +46,8 @@ def _agent_pid(launcher_pid: int, agent_id: int) -> int | None:
     return found[0] if found else None
 
 
-def _no_process_left(pids: list[int]) -> None:
-    assert wait_for(lambda: not any(process_exists(p) for p in pids), 15), \
+def _no_process_left(pids: list[int], within_s: float = 15.0) -> None:
+    assert wait_for(lambda: not any(process_exists(p) for p in pids), within_s), \
         [(p, cmdline(p)) for p in pids if process_exists(p)]
 
 
@@ -155,11 +155,14 @@ def test_a_sigkilled_simulator_ends_the_run_with_an_error_and_a_readable_bag(tmp
         sim = [p for p in pids if " node sim " in cmdline(p)]
         assert len(sim) == 1
         os.kill(sim[0], signal.SIGKILL)
+        killed = time.monotonic()
         out, _ = proc.communicate(timeout=120)
+        ended_s = time.monotonic() - killed
     finally:
         if proc.poll() is None:
             proc.kill()
     _no_process_left(pids)
+    assert ended_s < AGENT_TIMEOUT_S + 1.0, ended_s  # no hang
     assert proc.returncode == 1, out
     assert re.search(r"^error: the simulator was killed by SIGKILL at t = [\d.]+ s: the run is incomplete;"
                      r" stopping every node$", out, re.M), out
@@ -179,7 +182,7 @@ def test_a_sigkilled_launcher_leaves_no_process_behind(tmp_path, domain_id, ros_
     finally:
         if proc.poll() is None:
             proc.kill()
-    _no_process_left(pids)
+    _no_process_left(pids, within_s=AGENT_TIMEOUT_S + 1.0)  # SIGTERM from the kernel (PR_SET_PDEATHSIG)
 
 
 def test_example2_with_a_50_ms_delay_on_0_to_1_converges_in_lockstep_and_agent_1_shows_the_delay(tmp_path, domain_id,
