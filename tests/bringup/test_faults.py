@@ -105,19 +105,20 @@ def test_example2_agent_4_sigkilled_early_agent_3_renormalises_and_agent_5_holds
     assert died < float(hold.group(1)) <= died + 0.06
 
 
-def test_example1_agent_4_stopped_before_the_breaks_agent_10_holds_and_the_others_converge(tmp_path, domain_id,
-                                                                                              capfd):
-    from hetform_bringup.cli import main as hetform
-
+def test_example1_agent_4_sigkilled_before_the_breaks_agent_10_holds_and_the_others_converge(tmp_path, domain_id):
+    """Process per node: the scenario's stop_agent has the launcher SIGKILL agent 4 at 3 s."""
     scenario = _with_faults(tmp_path, "example1_pentagram", "  - {type: stop_agent, id: 4, at_s: 3.0}\n")
-    code = hetform(["run", str(scenario), "--in-process", "--controller-preset", "precise", "--duration", "32",
-                    "--run-dir", str(tmp_path / "run"), "--domain", str(domain_id), "--topics", "/sim/ground_truth",
-                    "/sim/agent_events", "/agent_9/status", "/agent_10/status"])
-    out = capfd.readouterr().out
-    assert code == 0, out
+    proc = launch([str(scenario), "--controller-preset", "precise", "--duration", "32", "--topics",
+                   "/sim/ground_truth", "/sim/agent_events", "/agent_9/status", "/agent_10/status"], tmp_path, domain_id)
+    try:
+        out, _ = proc.communicate(timeout=800)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out  # a stop the scenario asked for is no error
     run = load_run(tmp_path / "run" / "bag")
-    died = next(e.t for e in run.events if e.event == 0 and e.agent == 4)
-    assert 3.0 <= died < 3.25  # the simulator runs at most participant_window (20) steps ahead
+    died, reason = next((e.t, e.reason) for e in run.events if e.event == 0 and e.agent == 4)
+    assert 3.0 <= died < 3.25 and "stop_agent" in reason  # the simulator runs at most 20 steps ahead of the watch
     stamps, modes = run.modes[10]
     assert np.all(modes[stamps > died + 0.05] == HOLD) and not np.any(modes[stamps < died] == HOLD)
     assert make_report(run)["faults"]["vehicle_speed"]["10"]["end_speed_mps"] < 0.02
@@ -185,18 +186,22 @@ def test_a_sigkilled_launcher_leaves_no_process_behind(tmp_path, domain_id, ros_
     _no_process_left(pids, within_s=AGENT_TIMEOUT_S + 1.0)  # SIGTERM from the kernel (PR_SET_PDEATHSIG)
 
 
-def test_example2_with_a_50_ms_delay_on_0_to_1_converges_in_lockstep_and_agent_1_shows_the_delay(tmp_path, domain_id,
-                                                                                                 capfd):
+def test_example2_with_a_50_ms_delay_on_0_to_1_converges_in_lockstep_and_agent_1_shows_the_delay(tmp_path,
+                                                                                                 domain_id):
     from rclpy.serialization import deserialize_message
 
     from hetform_bringup.bag import BagReader
-    from hetform_bringup.cli import main as hetform
     from hetform_msgs.msg import FormationStatus
 
     scenario = _with_faults(tmp_path, "example2_triangle", '  - {type: delay, edge: "0->1", seconds: 0.05}\n')
-    code = hetform(["run", str(scenario), "--in-process", "--duration", "40", "--run-dir", str(tmp_path / "run"),
-                    "--domain", str(domain_id), "--topics", "/sim/ground_truth", "/agent_1/status"])
-    assert code == 0, capfd.readouterr().out
+    proc = launch([str(scenario), "--duration", "40", "--topics", "/sim/ground_truth", "/agent_1/status"], tmp_path,
+                  domain_id)
+    try:
+        out, _ = proc.communicate(timeout=800)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out
     run = load_run(tmp_path / "run" / "bag")
     rms = np.sqrt(np.mean(np.sum(run.error[:, run.followers, :2] ** 2, axis=2), axis=1))
     assert np.all(rms[run.t >= 35.0] < 0.1), rms[run.t >= 35.0].max()

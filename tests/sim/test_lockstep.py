@@ -59,6 +59,17 @@ def test_an_agent_whose_publisher_left_is_given_up_at_once():
     assert book.waiting() == [0]
 
 
+def test_an_agent_whose_process_ended_is_given_up_at_once_and_revives_by_answering():
+    book = AnswerBook([0, 1], timeout_s=60.0, resend_s=0.5)
+    book.open(0.0)
+    assert book.give_up(1) and not book.give_up(1)
+    assert book.waiting() == [0] and book.ever_unresponsive == {1}
+    book.answer(0, True)
+    assert book.complete() and book.poll(0.01).unresponsive == []  # not reported twice
+    book.open(0.02)
+    assert book.answer(1, True) == (True, True) and book.unresponsive == set()
+
+
 def test_the_gate_keeps_the_simulator_within_the_window():
     gate = ProgressGate(["recorder", "viewer"], window=20, timeout_s=5.0)
     assert gate.missing() == ["recorder", "viewer"]
