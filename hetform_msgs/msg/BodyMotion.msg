@@ -5,6 +5,6 @@ float64 heading               # theta [rad], world frame (the displacement-based
 geometry_msgs/Twist velocity  # body frame: linear.x = v_x, linear.y = v_y [m/s], angular.z = omega [rad/s]
 geometry_msgs/Accel acceleration  # time derivatives of those body components: dv_x/dt, dv_y/dt [m/s^2], domega/dt [rad/s^2]
 uint32[] links_up             # lockstep only, on an agent's own motion: neighbours whose link messages
-                              # with this same stamp were delivered; empty otherwise
+                              # were delivered in this step (stamps: links_stamps); empty otherwise
 builtin_interfaces/Time[] links_stamps  # lockstep only: empty when every links_up entry carries this same
                               # stamp, else the stamp of each entry's messages (older under a delay fault)

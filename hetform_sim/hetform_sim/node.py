@@ -11,7 +11,8 @@ with names and QoS from :mod:`hetform_agent.topics` (which says why each QoS was
   the edge is broken or the sample is lost;
 - ``/agent_0/gnss`` (PointStamped, frame "world"), vehicle leader only;
 - ``/agent_<i>/motion`` (BodyMotion) of every agent with a plant, last in each step, whose
-  ``links_up`` lists (lockstep) the neighbours whose two link messages stamped t_k were sent;
+  ``links_up`` lists (lockstep) the neighbours whose two link messages were sent in this step
+  (``links_stamps`` gives their stamps when one is a delayed sample older than t_k);
 - ``/sim/markers`` (MarkerArray) every ``markers_rate_hz`` of simulated time;
 - ``/sim/agent_events`` (AgentEvent): each agent's death, rejoin and actuator watchdog changes.
 It subscribes to ``/agent_<i>/cmd`` (ControlInput; the ``actuators`` are applied, tau1/tau2

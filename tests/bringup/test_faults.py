@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from rclpy.node import Node
 
+from hetform_bringup.bag import recover
 from hetform_bringup.processes import process_exists
 from hetform_bringup.report import load_run, make_report
 from hetform_bringup.scenario import resolve
@@ -169,6 +170,9 @@ def test_a_sigkilled_simulator_ends_the_run_with_an_error_and_a_readable_bag(tmp
                      r" stopping every node$", out, re.M), out
     run = load_run(tmp_path / "run" / "bag")  # the recorder finalised it on the stop
     assert run.t[-1] >= 1.0 and len(run.t) == round(run.t[-1] / run.dt) + 1
+    recovered = recover(tmp_path / "run" / "bag", tmp_path / "recovered")
+    assert recovered.complete and len(recovered.messages) == sum(run.counts.values())
+    assert len(load_run(tmp_path / "recovered").t) == len(run.t)
 
 
 def test_a_sigkilled_launcher_leaves_no_process_behind(tmp_path, domain_id, ros_context, executor):
