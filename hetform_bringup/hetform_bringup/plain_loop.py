@@ -36,7 +36,7 @@ def neighbour_sample(link: LinkSample) -> NeighbourSample:
 
 
 def lockstep_samples(measurement: Measurement, agent_id: int) -> dict[int, NeighbourSample]:
-    """The samples agent ``agent_id`` computes step k with: those in its ``links_up`` (stamped t_k)."""
+    """The samples agent ``agent_id`` computes step k with: those in its ``links_up`` (a delayed one with its stamp)."""
     up = measurement.links_up.get(agent_id, ())
     return {j: neighbour_sample(measurement.links[(j, agent_id)]) for j in up}
 
@@ -139,7 +139,9 @@ def run_scenario(scenario: Scenario, *, duration_s: float | None = None,
         commands = {}
         for i, controller in controllers.items():
             if i in stop_at and world.t >= stop_at[i]:
-                continue  # a stopped process: the world holds its last command
+                # A stopped process: its radio dies with it, the actuator watchdog takes its vehicle.
+                world.set_silent(i, True)
+                continue
             own = own_motion(m.own[i])
             samples = lockstep_samples(m, i)
             if setups[i].path is not None:

@@ -21,3 +21,14 @@ def test_plain_loop_reproduces_the_in_process_lockstep_run(tmp_path, domain_id, 
     np.testing.assert_allclose(plain.formation_error, recorded.error, rtol=0, atol=1e-9)
     np.testing.assert_allclose(plain.pose[:, :, 0], recorded.x, rtol=0, atol=1e-9)
     assert plain.rms_position_error()[0] > 0.1  # not a trivial run
+
+
+def test_a_stopped_agent_is_silent_in_the_plain_loop_too():
+    from hetform_bringup.scenario import loads
+
+    text = resolve("example2_triangle").read_text() + "\nfaults:\n  - {type: stop_agent, id: 4, at_s: 1.0}\n"
+    plain = run_scenario(loads(text), duration_s=2.0)
+    t = plain.t[:-1]
+    # Agent 4's last sample is from 1.00 (measured before it stopped): held 3 periods, then dropped.
+    assert np.all(plain.modes[5][:-1][t > 1.035] == 3) and np.all(plain.modes[5][:-1][t < 1.0] != 3)  # HOLD
+    assert np.all(plain.modes[3][:-1][t > 1.035] == 2) and np.all(plain.modes[3][:-1][t < 1.0] != 2)  # DEGRADED
