@@ -311,8 +311,12 @@ class _Interrupted(Exception):
     pass
 
 
-def run_processes(plan: RunPlan, progress: Progress, report=print) -> int:
-    """Run every node as its own process until the simulator ends; returns the exit code."""
+def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None) -> int:
+    """Run every node as its own process until the simulator ends; returns the exit code.
+
+    ``wrap(name, argv)``, if given, turns a node's command line into the one to start (the
+    emulated hosts of ``--hosts`` run each node in its host's namespace).
+    """
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
@@ -320,6 +324,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print) -> int:
     from .processes import ProcessGroup, kill_signal_name
 
     scenario = plan.scenario
+    argv_of = wrap or (lambda _name, argv: argv)
     group = ProcessGroup(_child_env(plan))
     interrupted: list[int] = []
 
@@ -340,10 +345,11 @@ def run_processes(plan: RunPlan, progress: Progress, report=print) -> int:
     code = EXIT_OK
     try:
         if plan.bag is not None:
-            group.start("recorder", _node_argv("recorder", plan), logs / "recorder.log")
+            group.start("recorder", argv_of("recorder", _node_argv("recorder", plan)), logs / "recorder.log")
         for agent in scenario.node_ids:
-            group.start(f"agent_{agent}", _node_argv("agent", plan, agent), logs / f"agent_{agent}.log")
-        sim = group.start("sim", _node_argv("sim", plan), logs / "sim.log")
+            group.start(f"agent_{agent}", argv_of(f"agent_{agent}", _node_argv("agent", plan, agent)),
+                        logs / f"agent_{agent}.log")
+        sim = group.start("sim", argv_of("sim", _node_argv("sim", plan)), logs / "sim.log")
         while sim.poll() is None:
             if interrupted:
                 raise _Interrupted
@@ -498,6 +504,12 @@ def add_run_arguments(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--plots", action="store_true", help="make the plots of the recording at the end")
     parser.add_argument("--controller-preset", metavar="NAME",
                         help="every controller's preset: paper | precise | robust (default: the scenario's)")
+    parser.add_argument("--hosts", type=int, metavar="N",
+                        help="spread the nodes over N emulated hosts (network namespaces, needs root; "
+                             "docs/deployment.md)")
+    parser.add_argument("--discovery", default="multicast", metavar="MODE",
+                        help="with --hosts: multicast (ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET, default) | static "
+                             "(ROS_STATIC_PEERS, no multicast route)")
     parser.set_defaults(handler=run_run)
     return parser
 
@@ -525,14 +537,52 @@ def run_run(args: argparse.Namespace) -> int:
           f"{plan.scenario.timing.mode} at {plan.scenario.timing.control_rate_hz:g} Hz, "
           f"{plan.scenario.timing.duration_s:g} s, domain {plan.domain_id}", flush=True)
     progress = Progress(plan.scenario.timing.duration_s, enabled=True)
-    runner = run_in_process if args.in_process else run_processes
-    code = runner(plan, progress, report=lambda line: print(line, flush=True))
+    report = lambda line: print(line, flush=True)  # noqa: E731
+    if args.hosts is not None:
+        code = _run_on_hosts(plan, progress, args.hosts, args.discovery, args.in_process, report)
+    else:
+        runner = run_in_process if args.in_process else run_processes
+        code = runner(plan, progress, report=report)
     if args.plots and plan.bag is not None and code in (EXIT_OK, EXIT_NODE_DIED):
         from .plot import plot_run
         from .report import load_run
         for path in plot_run(load_run(plan.bag), plan.run_dir / "plots"):
             print(f"plot: {path}")
     return code
+
+
+def _run_on_hosts(plan: RunPlan, progress: Progress, n_hosts: int, discovery: str, in_process: bool,
+                  report) -> int:
+    """``run_processes`` over emulated hosts (:mod:`hetform_bringup.hosts`), the launcher's watch on host A."""
+    from . import hosts
+
+    if in_process:
+        report("error: --hosts runs one process per node; it cannot be combined with --in-process")
+        return EXIT_ERROR
+
+    def on_sigterm(_signum, _frame):
+        raise KeyboardInterrupt  # the network is removed on the way out
+
+    previous = signal.signal(signal.SIGTERM, on_sigterm)
+    try:
+        host_plan = hosts.plan_hosts(n_hosts, [f"agent_{i}" for i in plan.scenario.node_ids],
+                                     discovery=discovery)
+        with hosts.emulated_network(host_plan):
+            for line in host_plan.describe():
+                report(line)
+            with hosts.entered(host_plan, host_plan.host_of(LAUNCHER_PARTICIPANT)):
+                code = run_processes(plan, progress, report, wrap=host_plan.wrap)
+            for line in hosts.traffic_lines(host_plan):
+                report(line)
+        return code
+    except hosts.HostError as err:
+        report(f"error: {err}")
+        return EXIT_ERROR
+    except KeyboardInterrupt:
+        report("interrupted: every process and namespace of the run removed")
+        return EXIT_INTERRUPTED
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def add_node_arguments(subparsers) -> argparse.ArgumentParser:
