@@ -116,12 +116,12 @@ class HostPlan:
     def setup_commands(self) -> list[list[str]]:
         """The ``ip`` commands that create the namespaces, the bridge and the links, in order."""
         br = self.bridge_netns
-        cmds = [["ip", "netns", "add", br], ["ip", "-n", br, "link", "set", "lo", "up"],
+        cmds = [["ip", "netns", "add", br], _no_ipv6(br), ["ip", "-n", br, "link", "set", "lo", "up"],
                 ["ip", "-n", br, "link", "add", "br0", "type", "bridge"],
                 ["ip", "-n", br, "link", "set", "br0", "up"]]
         for host in self.hosts:
             ns = host.netns
-            cmds += [["ip", "netns", "add", ns],
+            cmds += [["ip", "netns", "add", ns], _no_ipv6(ns),
                      ["ip", "-n", br, "link", "add", host.veth, "type", "veth", "peer", "name", "eth0", "netns", ns],
                      ["ip", "-n", br, "link", "set", host.veth, "master", "br0"],
                      ["ip", "-n", br, "link", "set", host.veth, "up"],
@@ -140,6 +140,13 @@ class HostPlan:
     def describe(self) -> list[str]:
         """One line per host, as the launcher prints them."""
         return [f"host {h.letter} ({h.netns}, {h.address}): {', '.join(h.nodes)}" for h in self.hosts]
+
+
+def _no_ipv6(netns: str) -> list[str]:
+    # Without IPv6 no link-local address, router solicitation or MLD report is sent: the hosts'
+    # traffic is DDS's alone, IPv4 in the private subnet.
+    return ["ip", "netns", "exec", netns, "sysctl", "-q", "-w", "net.ipv6.conf.all.disable_ipv6=1",
+            "net.ipv6.conf.default.disable_ipv6=1"]
 
 
 def run_prefix(pid: int | None = None) -> str:
