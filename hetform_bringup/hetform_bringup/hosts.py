@@ -237,11 +237,12 @@ def _remove_namespace(name: str) -> None:
     _ip(["ip", "netns", "del", name], check=False)
 
 
-def remove(plan: HostPlan) -> None:
-    """Remove every namespace of ``plan`` that exists (and with them their veths and bridge)."""
+def remove(plan: HostPlan, only: Sequence[str] | None = None) -> None:
+    """Remove the namespaces of ``plan`` (those in ``only``, if given) that exist, and with them
+    their veths and bridge."""
     existing = set(list_namespaces())
     for name in plan.namespaces:
-        if name in existing:
+        if name in existing and (only is None or name in only):
             _remove_namespace(name)
 
 
@@ -269,11 +270,14 @@ def emulated_network(plan: HostPlan) -> Iterator[HostPlan]:
     signal.pthread_sigmask(signal.SIG_BLOCK, held)
     try:
         remove_stale()
+        created: list[str] = []
         try:
             for argv in plan.setup_commands():
                 _ip(argv)
+                if argv[1:3] == ["netns", "add"]:
+                    created.append(argv[3])
         except BaseException:
-            remove(plan)
+            remove(plan, only=created)  # never a namespace of the same name that was there before
             raise
     finally:
         signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
