@@ -1,0 +1,244 @@
+"""`hetform run --hosts N`: the same graph over emulated hosts (network namespaces on a bridge).
+
+Every DDS participant of these runs, the test's own probes included, lives in a namespace the
+run creates (``netns_probe.py`` is started inside one); nothing here joins the test's own
+localhost domain.
+"""
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import pytest
+
+from hetform_bringup import hosts
+from hetform_bringup.bag import BagReader
+from hetform_bringup.latency import LatencyStats, bag_latencies
+from hetform_bringup.processes import process_exists
+from hetform_bringup.testing import wait_for
+
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(400),
+              pytest.mark.skipif(hosts.unavailable_reason() is not None, reason=hosts.unavailable_reason() or "")]
+
+PROBE = Path(__file__).with_name("netns_probe.py")
+HOST_LINE = re.compile(r"^host ([A-Z]) \((\S+), ([\d.]+)\): (.*)$")
+COUNT_LINE = re.compile(r"^\s+(\d+)\s+(/\S+)$", re.M)
+EXAMPLE2_NEIGHBOURS = {1: [0], 2: [1], 3: [1, 4], 4: [0], 5: [4]}
+
+
+class Run:
+    """A ``hetform run`` subprocess whose output is collected by a thread (host lines come first)."""
+
+    def __init__(self, args: list[str], run_dir: Path, domain_id: int) -> None:
+        self.domain_id = domain_id
+        self.run_dir = run_dir
+        self.proc = subprocess.Popen([sys.executable, "-m", "hetform_bringup.cli", "run", *args, "--domain",
+                                      str(domain_id), "--run-dir", str(run_dir)], stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True, cwd=run_dir.parent)
+        self.lines: list[str] = []
+        self._reader = threading.Thread(target=lambda: self.lines.extend(iter(self.proc.stdout.readline, "")))
+        self._reader.start()
+
+    @property
+    def hosts(self) -> dict[str, tuple[str, str, list[str]]]:
+        """letter -> (namespace, address, nodes), from the launcher's host lines."""
+        return {m.group(1): (m.group(2), m.group(3), m.group(4).split(", "))
+                for m in map(HOST_LINE.match, list(self.lines)) if m}
+
+    def finish(self, timeout_s: float = 240) -> tuple[int, str]:
+        """Wait for the end; (exit code, whole output)."""
+        try:
+            self.proc.wait(timeout=timeout_s)
+        finally:
+            if self.proc.poll() is None:
+                self.proc.kill()
+            self._reader.join(10)
+        return self.proc.returncode, "".join(self.lines)
+
+    def probe(self, letter: str, *args: str) -> subprocess.CompletedProcess:
+        """``netns_probe.py ARGS`` as a participant on host ``letter``."""
+        netns = self.hosts[letter][0]
+        return subprocess.run(["ip", "netns", "exec", netns, "env", "FASTDDS_BUILTIN_TRANSPORTS=UDPv4",
+                               "ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET", "ROS_STATIC_PEERS=",
+                               f"ROS_DOMAIN_ID={self.domain_id}", sys.executable, str(PROBE), *args],
+                              capture_output=True, text=True, timeout=150)
+
+
+def _counts(out: str) -> dict[str, int]:
+    return {m.group(2): int(m.group(1)) for m in COUNT_LINE.finditer(out)}
+
+
+def _bag_bytes(bag: Path) -> dict[str, list[bytes]]:
+    with BagReader(bag) as reader:
+        out: dict[str, list[bytes]] = {}
+        for m in reader.messages():
+            out.setdefault(m.topic, []).append(m.data)
+    return out
+
+
+def _netns_pids(netns: str) -> list[int]:
+    done = subprocess.run(["ip", "netns", "pids", netns], capture_output=True, text=True)
+    return [int(p) for p in done.stdout.split()]
+
+
+def _root_links() -> list[str]:
+    links = json.loads(subprocess.run(["ip", "-j", "link"], capture_output=True, text=True, check=True).stdout)
+    return sorted(link["ifname"] for link in links)
+
+
+def _summary(out: str) -> list[str]:
+    keep = ("RMS formation error", "settling time", "max RMS error", "recorded ")
+    return [line for line in out.splitlines() if line.startswith(keep)]
+
+
+def test_example2_lockstep_over_three_hosts_records_bit_identical_bags(tmp_path, domain_id):
+    """Simulator and recorder on A, agents 1-3 on B and 4-5 on C: every recorded message of every
+    topic is byte for byte the single-host run's, and the data did cross the emulated network."""
+    args = ["example2_triangle", "--duration", "3"]
+    one_code, one_out = Run(args, tmp_path / "one", domain_id).finish()
+    assert one_code == 0, one_out
+    run = Run([*args, "--hosts", "3"], tmp_path / "three", domain_id)
+    code, out = run.finish()
+    assert code == 0, out
+    assert {k: v[2] for k, v in run.hosts.items()} == {
+        "A": ["sim", "recorder", "launcher"], "B": ["agent_1", "agent_2", "agent_3"], "C": ["agent_4", "agent_5"]}
+    one, three = _bag_bytes(tmp_path / "one" / "bag"), _bag_bytes(tmp_path / "three" / "bag")
+    assert len(one["/sim/ground_truth"]) == 301 and len(one["/agent_3/cmd"]) == 300
+    assert three["/sim/ground_truth"] == one["/sim/ground_truth"]
+    # Every other topic carries the same messages too; how often the simulator re-sends a step
+    # that is still open (and an agent its cached answer) depends on timing, so re-sends, which
+    # repeat a message byte for byte, are set aside.
+    assert sorted(three) == sorted(one)
+    for topic in one:
+        assert list(dict.fromkeys(three[topic])) == list(dict.fromkeys(one[topic])), topic
+    assert _summary(out)[:3] == _summary(one_out)[:3]
+    assert _counts(out)["/sim/ground_truth"] == _counts(one_out)["/sim/ground_truth"] == 301
+    sent = {m.group(1): float(m.group(2)) for m in re.finditer(r"^host ([A-C]): sent ([\d.]+) MB", out, re.M)}
+    assert set(sent) == {"A", "B", "C"} and min(sent.values()) > 0.1, sent
+    assert not any(name.startswith(hosts.NETNS_PREFIX) and name.split("-")[1] == str(run.proc.pid)
+                   for name in hosts.list_namespaces())
+
+
+def test_realtime_over_hosts_reports_its_latency_next_to_one_host(tmp_path, domain_id):
+    """Sensor-to-command latency (``latency.py``) of a realtime run on one host and on three."""
+    topics = ["/sim/ground_truth"] + [f"/agent_{i}/{kind}" for i in (1, 2) for kind in ("motion", "cmd")]
+    args = ["quickstart", "--realtime", "--duration", "4", "--topics", *topics]
+    figures = {}
+    for label, extra in (("one host", []), ("three hosts", ["--hosts", "3"])):
+        code, out = Run([*args, *extra], tmp_path / label.replace(" ", "_"), domain_id).finish()
+        assert code == 0, out
+        latencies = bag_latencies(tmp_path / label.replace(" ", "_") / "bag")
+        assert sorted(latencies) == [1, 2]
+        for i, x in latencies.items():
+            stats = LatencyStats.of(x)
+            # One kernel clock: no command may precede the sample it answers.
+            assert stats.count > 100 and stats.negative == 0 and 0 < stats.p50_s <= stats.p99_s <= stats.max_s
+        figures[label] = LatencyStats.of(sum((list(x) for x in latencies.values()), []))
+        # The simulator's own latency figures, where the summary has them.
+        figures[label + " (summary)"] = [line for line in out.splitlines() if "latency" in line.lower()]
+    for label, value in figures.items():
+        print(value.line(f"{label}, sensor-to-command") if isinstance(value, LatencyStats) else f"{label}: {value}")
+
+
+def test_graph_premise_holds_across_hosts_and_sigterm_removes_everything(tmp_path, domain_id):
+    """Seen from host C: every follower subscribes only to its own and its neighbours' topics.
+    Every node runs in its host's namespace, the root namespace is untouched, and SIGTERM
+    stops every process and removes every namespace."""
+    root_before = _root_links()
+    run = Run(["example2_triangle", "--hosts", "3", "--duration", "600", "--no-record"], tmp_path / "run", domain_id)
+    try:
+        assert wait_for(lambda: len(run.hosts) == 3, 60), run.lines
+        graph = run.probe("C", "graph", *map(str, EXAMPLE2_NEIGHBOURS))
+        assert graph.returncode == 0, graph.stderr[-2000:]
+        seen = {int(k): set(v) for k, v in json.loads(graph.stdout.splitlines()[-1]).items()}
+        for i, neighbours in EXAMPLE2_NEIGHBOURS.items():
+            allowed = {f"/agent_{i}/motion", "/clock"} | {
+                f"/agent_{i}/neighbors/agent_{j}/{kind}" for j in neighbours for kind in ("relative_pose", "motion")}
+            assert seen[i] == allowed, (i, seen[i] ^ allowed)
+        pids = {letter: set(_netns_pids(netns)) for letter, (netns, _, _) in run.hosts.items()}
+        assert run.proc.pid in pids["A"]  # the launcher's watch is a participant on host A
+        children = _descendants(run.proc.pid)
+        assert len(children) == 6  # the simulator and five agents, each in its own host's namespace
+        for pid in children:
+            cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+            host = "A" if b"sim" in cmdline else ("B" if int(cmdline[cmdline.index(b"--id") + 1]) <= 3 else "C")
+            assert pid in pids[host], (pid, host, cmdline)
+        assert _root_links() == root_before
+    finally:
+        run.proc.send_signal(signal.SIGTERM)
+        code, out = run.finish(90)
+    assert code == 130, out
+    assert "interrupted (SIGTERM)" in out
+    assert wait_for(lambda: not any(process_exists(c) for c in children), 10)
+    assert not set(ns for ns, _, _ in run.hosts.values()) & set(hosts.list_namespaces())
+    assert _root_links() == root_before
+
+
+def _descendants(pid: int) -> list[int]:
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                if int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1]) == pid:
+                    out.append(int(entry.name))
+            except (OSError, IndexError, ValueError):
+                continue
+    return out
+
+
+def test_killing_host_c_is_handled_like_agent_deaths(tmp_path, domain_id):
+    """Host C (agents 4 and 5) loses every process at t >= 2 s: the run goes on to its end and
+    names both deaths; the agents on host B answer every step."""
+    run = Run(["example2_triangle", "--hosts", "3", "--duration", "5", "--topics", "/sim/ground_truth",
+               "/agent_1/cmd", "/agent_3/cmd", "/agent_4/cmd"], tmp_path / "run", domain_id)
+    try:
+        assert wait_for(lambda: len(run.hosts) == 3, 60), run.lines
+        assert run.probe("A", "until", "2.0").returncode == 0, "the run did not get under way"
+        victims = _netns_pids(run.hosts["C"][0])
+        assert len(victims) == 2
+        for pid in victims:
+            os.kill(pid, signal.SIGKILL)
+    finally:
+        code, out = run.finish()
+    assert code == 4, out
+    for agent in (4, 5):
+        assert re.search(rf"agent[_ ]{agent} died", out), out
+    counts = _counts(out)
+    assert counts["/sim/ground_truth"] == 501 and counts["/agent_1/cmd"] == counts["/agent_3/cmd"] == 500
+    assert 150 <= counts["/agent_4/cmd"] < 500
+
+
+def test_a_sigkilled_launcher_leaves_no_process_and_its_namespaces_go_at_the_next_start(tmp_path, domain_id):
+    run = Run(["quickstart", "--hosts", "3", "--duration", "600", "--no-record"], tmp_path / "run", domain_id)
+    try:
+        assert wait_for(lambda: len(run.hosts) == 3, 60), run.lines
+        assert run.probe("A", "until", "0.5").returncode == 0, "the run did not get under way"
+        namespaces = [ns for ns, _, _ in run.hosts.values()]
+        children = _descendants(run.proc.pid)
+        assert len(children) == 3
+        run.proc.kill()
+    finally:
+        run.finish(30)
+    # PR_SET_PDEATHSIG: the nodes die with the launcher; its namespaces stay until the next start.
+    assert wait_for(lambda: not any(process_exists(c) for c in children), 15)
+    assert all(_netns_pids(ns) == [] for ns in namespaces)
+    prefix = namespaces[0].rsplit("-", 1)[0]
+    mine = sorted(ns for ns in hosts.list_namespaces() if ns.startswith(prefix + "-"))
+    assert mine == sorted(namespaces + [prefix + "-br"])
+    assert set(mine) <= set(hosts.remove_stale())
+    assert not set(mine) & set(hosts.list_namespaces())
+
+
+def test_static_peers_without_multicast(tmp_path, domain_id):
+    """``--discovery static``: no multicast route anywhere, discovery through ROS_STATIC_PEERS only."""
+    run = Run(["quickstart", "--hosts", "3", "--discovery", "static", "--duration", "3", "--topics",
+               "/sim/ground_truth", "/agent_2/cmd"], tmp_path / "run", domain_id)
+    code, out = run.finish()
+    assert code == 0, out
+    assert _counts(out) == {"/sim/ground_truth": 301, "/agent_2/cmd": 300}
