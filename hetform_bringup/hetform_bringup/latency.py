@@ -13,6 +13,7 @@ network time and in realtime it also holds the wait for the next control tick.
 from __future__ import annotations
 
 import re
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping
@@ -86,3 +87,24 @@ def latency_lines(bag: str | Path) -> list[str]:
     if per_agent:
         lines.append(LatencyStats.of(np.concatenate(list(per_agent.values()))).line("all agents"))
     return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m hetform_bringup.latency BAG``: print :func:`latency_lines`; 1 and one line for a bad bag."""
+    import argparse
+
+    from .bag import BagError
+    parser = argparse.ArgumentParser(prog="python -m hetform_bringup.latency", description=__doc__.splitlines()[0])
+    parser.add_argument("bag")
+    args = parser.parse_args(argv)
+    try:
+        lines = latency_lines(args.bag)
+    except BagError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    print("\n".join(lines) if lines else f"{args.bag}: no /agent_<i>/motion and /agent_<i>/cmd pairs recorded")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -49,3 +49,9 @@ def test_bag_round_trip_takes_the_first_command_of_each_stamp(tmp_path):
     assert latencies[2].tolist() == pytest.approx([0.003, 0.006, 0.009])
     # sorted 1, 2, 3, 3, 6, 9 ms: p99 at rank 0.99 * 5 = 4.95, 6 + 0.95 * 3 = 8.85 ms
     assert latency_lines(tmp_path / "bag")[-1] == "all agents: p50 3.00 ms, p99 8.85 ms, max 9.00 ms (6 commands)"
+
+
+def test_command_line_prints_the_lines_and_one_line_for_a_bad_bag(tmp_path, capsys):
+    from hetform_bringup.latency import main
+    assert main([str(tmp_path / "none")]) == 1
+    assert capsys.readouterr().err == f"error: {tmp_path / 'none'}: no such bag\n"

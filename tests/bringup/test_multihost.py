@@ -21,6 +21,7 @@ from hetform_bringup import hosts
 from hetform_bringup.bag import BagReader
 from hetform_bringup.latency import LatencyStats, bag_latencies
 from hetform_bringup.processes import process_exists
+from hetform_bringup.scenario import resolve
 from hetform_bringup.testing import wait_for
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(400),
@@ -129,7 +130,8 @@ def test_realtime_over_hosts_reports_its_latency_next_to_one_host(tmp_path, doma
     """Sensor-to-command latency (``latency.py``) of a realtime run on one host and on three."""
     topics = ["/sim/ground_truth"] + [f"/agent_{i}/{kind}" for i in (1, 2) for kind in ("motion", "cmd")]
     args = ["quickstart", "--realtime", "--duration", "4", "--topics", *topics]
-    figures = {}
+    figures: dict[str, LatencyStats] = {}
+    summary_lines: dict[str, list[str]] = {}
     for label, extra in (("one host", []), ("three hosts", ["--hosts", "3"])):
         code, out = Run([*args, *extra], tmp_path / label.replace(" ", "_"), domain_id).finish()
         assert code == 0, out
@@ -141,9 +143,11 @@ def test_realtime_over_hosts_reports_its_latency_next_to_one_host(tmp_path, doma
             assert stats.count > 100 and stats.negative == 0 and 0 < stats.p50_s <= stats.p99_s <= stats.max_s
         figures[label] = LatencyStats.of(sum((list(x) for x in latencies.values()), []))
         # The simulator's own latency figures, where the summary has them.
-        figures[label + " (summary)"] = [line for line in out.splitlines() if "latency" in line.lower()]
-    for label, value in figures.items():
-        print(value.line(f"{label}, sensor-to-command") if isinstance(value, LatencyStats) else f"{label}: {value}")
+        summary_lines[label] = [line for line in out.splitlines() if "latency" in line.lower()]
+    for label, stats in figures.items():
+        print(stats.line(f"{label}, sensor-to-command"))
+        for line in summary_lines[label]:
+            print(f"{label}, run summary: {line}")
 
 
 def test_graph_premise_holds_across_hosts_and_sigterm_removes_everything(tmp_path, domain_id):
@@ -242,3 +246,37 @@ def test_static_peers_without_multicast(tmp_path, domain_id):
     code, out = run.finish()
     assert code == 0, out
     assert _counts(out) == {"/sim/ground_truth": 301, "/agent_2/cmd": 300}
+
+
+def test_deployment_by_hand_one_node_command_per_host(tmp_path, domain_id):
+    """docs/deployment.md's commands, one `hetform node` per host, no launcher: the recorder on
+    host A gets the same ground truth as an in-process run of the same scenario."""
+    scenario = tmp_path / "short.yaml"
+    scenario.write_text(resolve("quickstart").read_text().replace("duration_s: 8.0", "duration_s: 3.0"))
+    code = subprocess.run([sys.executable, "-m", "hetform_bringup.cli", "run", str(scenario), "--in-process",
+                           "--topics", "/sim/ground_truth", "--run-dir", str(tmp_path / "ref"), "--domain",
+                           str(domain_id)], capture_output=True, text=True)
+    assert code.returncode == 0, code.stdout + code.stderr
+    node = [sys.executable, "-m", "hetform_bringup.cli", "node"]
+    plan = hosts.plan_hosts(3, ["agent_1", "agent_2"])
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
+    with hosts.emulated_network(plan):
+        procs = {name: subprocess.Popen(plan.wrap(name, node + argv), env=env, stdout=subprocess.PIPE,
+                                        stderr=subprocess.STDOUT, text=True)
+                 for name, argv in (
+                     ("recorder", ["recorder", "--scenario", str(scenario), "--bag", str(tmp_path / "bag"),
+                                   "--topic", "/sim/ground_truth:hetform_msgs/msg/GroundTruth"]),
+                     ("agent_1", ["agent", "--scenario", str(scenario), "--id", "1"]),
+                     ("agent_2", ["agent", "--scenario", str(scenario), "--id", "2"]),
+                     ("sim", ["sim", "--scenario", str(scenario)]))}
+        try:
+            assert procs["sim"].wait(timeout=180) == 0, procs["sim"].communicate()[0]
+            for name in ("agent_1", "agent_2", "recorder"):
+                procs[name].send_signal(signal.SIGINT)
+                procs[name].wait(timeout=30)
+        finally:
+            for proc in procs.values():
+                if proc.poll() is None:
+                    proc.kill()
+    assert _bag_bytes(tmp_path / "bag")["/sim/ground_truth"] == _bag_bytes(tmp_path / "ref" / "bag")["/sim/ground_truth"]
+    assert len(_bag_bytes(tmp_path / "bag")["/sim/ground_truth"]) == 301
