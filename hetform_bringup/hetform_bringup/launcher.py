@@ -507,7 +507,7 @@ def add_run_arguments(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--hosts", type=int, metavar="N",
                         help="spread the nodes over N emulated hosts (network namespaces, needs root; "
                              "docs/deployment.md)")
-    parser.add_argument("--discovery", default="multicast", metavar="MODE",
+    parser.add_argument("--discovery", metavar="MODE",
                         help="with --hosts: multicast (ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET, default) | static "
                              "(ROS_STATIC_PEERS, no multicast route)")
     parser.set_defaults(handler=run_run)
@@ -518,6 +518,12 @@ def run_run(args: argparse.Namespace) -> int:
     """Handler of ``hetform run``."""
     if args.record is not None and args.no_record:
         print("error: --record and --no-record contradict each other", file=sys.stderr)
+        return EXIT_ERROR
+    if args.hosts is not None and args.in_process:
+        print("error: --hosts runs one process per node; it cannot be combined with --in-process", file=sys.stderr)
+        return EXIT_ERROR
+    if args.discovery is not None and args.hosts is None:
+        print("error: --discovery applies to emulated hosts only; add --hosts N", file=sys.stderr)
         return EXIT_ERROR
     try:
         plan = plan_run(args.scenario, run_dir=args.run_dir, bag=args.record,
@@ -539,7 +545,7 @@ def run_run(args: argparse.Namespace) -> int:
     progress = Progress(plan.scenario.timing.duration_s, enabled=True)
     report = lambda line: print(line, flush=True)  # noqa: E731
     if args.hosts is not None:
-        code = _run_on_hosts(plan, progress, args.hosts, args.discovery, args.in_process, report)
+        code = _run_on_hosts(plan, progress, args.hosts, args.discovery or "multicast", report)
     else:
         runner = run_in_process if args.in_process else run_processes
         code = runner(plan, progress, report=report)
@@ -551,14 +557,9 @@ def run_run(args: argparse.Namespace) -> int:
     return code
 
 
-def _run_on_hosts(plan: RunPlan, progress: Progress, n_hosts: int, discovery: str, in_process: bool,
-                  report) -> int:
+def _run_on_hosts(plan: RunPlan, progress: Progress, n_hosts: int, discovery: str, report) -> int:
     """``run_processes`` over emulated hosts (:mod:`hetform_bringup.hosts`), the launcher's watch on host A."""
     from . import hosts
-
-    if in_process:
-        report("error: --hosts runs one process per node; it cannot be combined with --in-process")
-        return EXIT_ERROR
 
     def on_sigterm(_signum, _frame):
         raise KeyboardInterrupt  # the network is removed on the way out
@@ -576,7 +577,7 @@ def _run_on_hosts(plan: RunPlan, progress: Progress, n_hosts: int, discovery: st
                 report(line)
         return code
     except hosts.HostError as err:
-        report(f"error: {err}")
+        print(f"error: {err}", file=sys.stderr)
         return EXIT_ERROR
     except KeyboardInterrupt:
         report("interrupted: every process and namespace of the run removed")

@@ -202,3 +202,13 @@ def test_namespaces_of_a_dead_launcher_are_removed_at_the_next_start():
         if sleeper.poll() is None:
             sleeper.kill()
         hosts.remove(stale)
+
+
+def test_run_options_are_checked_with_one_line_errors(tmp_path, capfd):
+    from hetform_bringup.cli import main as hetform
+    assert hetform(["run", "quickstart", "--hosts", "3", "--in-process", "--run-dir", str(tmp_path / "a")]) == 1
+    assert capfd.readouterr().err == "error: --hosts runs one process per node; it cannot be combined with --in-process\n"
+    assert hetform(["run", "quickstart", "--discovery", "static", "--run-dir", str(tmp_path / "b")]) == 1
+    assert capfd.readouterr().err == "error: --discovery applies to emulated hosts only; add --hosts N\n"
+    assert hetform(["run", "quickstart", "--hosts", "4", "--run-dir", str(tmp_path / "c")]) == 1
+    assert capfd.readouterr().err.splitlines()[-1] == "error: --hosts must be 1..3 for 2 agent node(s), got 4"
