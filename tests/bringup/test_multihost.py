@@ -173,6 +173,11 @@ def test_graph_premise_holds_across_hosts_and_sigterm_removes_everything(tmp_pat
             cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
             host = "A" if b"sim" in cmdline else ("B" if int(cmdline[cmdline.index(b"--id") + 1]) <= 3 else "C")
             assert pid in pids[host], (pid, host, cmdline)
+        # FASTDDS_BUILTIN_TRANSPORTS=UDPv4 is honoured: no participant maps a Fast DDS shared-memory
+        # segment (a single-host run's nodes each map several /dev/shm/fastrtps_* files).
+        for pid in [run.proc.pid, *children]:
+            maps = Path(f"/proc/{pid}/maps").read_text()
+            assert "/dev/shm/fastrtps" not in maps, pid
         assert _root_links() == root_before
     finally:
         run.proc.send_signal(signal.SIGTERM)
