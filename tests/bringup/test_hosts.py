@@ -109,7 +109,8 @@ MULTICAST_PROBE = textwrap.dedent("""
     if role == "listen":
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         s.bind(("", port))
-        s.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP, socket.inet_aton(group) + socket.inet_aton(sys.argv[2]))
+        membership = socket.inet_aton(group) + socket.inet_aton(sys.argv[2])
+        s.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP, membership)
         s.settimeout(5)
         print("ready", flush=True)
         print(s.recvfrom(100)[0].decode(), flush=True)
@@ -207,7 +208,8 @@ def test_namespaces_of_a_dead_launcher_are_removed_at_the_next_start():
 def test_run_options_are_checked_with_one_line_errors(tmp_path, capfd):
     from hetform_bringup.cli import main as hetform
     assert hetform(["run", "quickstart", "--hosts", "3", "--in-process", "--run-dir", str(tmp_path / "a")]) == 1
-    assert capfd.readouterr().err == "error: --hosts runs one process per node; it cannot be combined with --in-process\n"
+    assert capfd.readouterr().err == ("error: --hosts runs one process per node; it cannot be combined with "
+                                      "--in-process\n")
     assert hetform(["run", "quickstart", "--discovery", "static", "--run-dir", str(tmp_path / "b")]) == 1
     assert capfd.readouterr().err == "error: --discovery applies to emulated hosts only; add --hosts N\n"
     assert hetform(["run", "quickstart", "--hosts", "4", "--run-dir", str(tmp_path / "c")]) == 1

@@ -20,7 +20,8 @@ def test_pairs_by_stamp_and_ignores_unanswered_samples():
 def test_statistics_and_the_clock_warning():
     stats = LatencyStats.of(np.array([0.001, 0.002, 0.003, -0.0005]))
     assert (stats.count, stats.max_s, stats.negative) == (4, 0.003, 1)
-    assert stats.p50_s == pytest.approx(0.0015) and stats.p99_s == pytest.approx(np.percentile([0.001, 0.002, 0.003, -0.0005], 99))
+    # sorted -0.5, 1, 2, 3 ms: p50 halfway between 1 and 2, p99 at rank 2.97: 2 + 0.97 * 1 ms
+    assert stats.p50_s == pytest.approx(0.0015) and stats.p99_s == pytest.approx(0.00297)
     assert stats.line("agent 1") == ("agent 1: p50 1.50 ms, p99 2.97 ms, max 3.00 ms (4 commands); 1 before their "
                                      "sample: the hosts' clocks are not synchronised")
     empty = LatencyStats.of(np.array([]))

@@ -283,5 +283,5 @@ def test_deployment_by_hand_one_node_command_per_host(tmp_path, domain_id):
             for proc in procs.values():
                 if proc.poll() is None:
                     proc.kill()
-    assert _bag_bytes(tmp_path / "bag")["/sim/ground_truth"] == _bag_bytes(tmp_path / "ref" / "bag")["/sim/ground_truth"]
-    assert len(_bag_bytes(tmp_path / "bag")["/sim/ground_truth"]) == 301
+    recorded = _bag_bytes(tmp_path / "bag")["/sim/ground_truth"]
+    assert recorded == _bag_bytes(tmp_path / "ref" / "bag")["/sim/ground_truth"] and len(recorded) == 301
