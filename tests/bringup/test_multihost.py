@@ -285,3 +285,26 @@ def test_deployment_by_hand_one_node_command_per_host(tmp_path, domain_id):
                     proc.kill()
     recorded = _bag_bytes(tmp_path / "bag")["/sim/ground_truth"]
     assert recorded == _bag_bytes(tmp_path / "ref" / "bag")["/sim/ground_truth"] and len(recorded) == 301
+
+
+def test_ctrl_c_and_a_failed_run_remove_every_namespace(tmp_path, domain_id):
+    """SIGINT (Ctrl-C) mid-run and a run that ends with an error (law (25) diverges) leave no
+    namespace and no process behind."""
+    run = Run(["quickstart", "--hosts", "2", "--duration", "600", "--no-record"], tmp_path / "int", domain_id)
+    try:
+        assert wait_for(lambda: len(run.hosts) == 2, 60), run.lines
+        assert run.probe("A", "until", "0.5").returncode == 0, "the run did not get under way"
+        children = _descendants(run.proc.pid)
+        run.proc.send_signal(signal.SIGINT)
+    finally:
+        code, out = run.finish(90)
+    assert code == 130 and "interrupted (SIGINT)" in out, out
+    assert wait_for(lambda: not any(process_exists(c) for c in children), 10)
+    assert not {ns for ns, _, _ in run.hosts.values()} & set(hosts.list_namespaces())
+    diverging = tmp_path / "paper_law.yaml"
+    diverging.write_text(resolve("example2_triangle").read_text() + "\nlinear_law: paper\n")
+    failed = Run([str(diverging), "--hosts", "2", "--duration", "5", "--no-record"], tmp_path / "err", domain_id)
+    code, out = failed.finish()
+    assert code == 3 and re.search(r"error: simulator ended with exit code 3: .*diverged: agent \d+", out), out
+    assert len(failed.hosts) == 2
+    assert not {ns for ns, _, _ in failed.hosts.values()} & set(hosts.list_namespaces())
