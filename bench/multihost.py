@@ -8,7 +8,7 @@ Prints per run the real-time factor and wall time (from the summary), the traffi
 on the emulated network, whether the lockstep /sim/ground_truth is byte for byte the single-host
 one, the sensor-to-command latency (p50/p99/max over every agent, ``hetform_bringup.latency``:
 source timestamps of /agent_<i>/cmd minus /agent_<i>/motion) and every latency line the run
-summary itself prints. Wall-clock figures depend on the machine's load: note ``uptime``.
+summary and `hetform report` print. Wall-clock figures depend on the machine's load: note ``uptime``.
 """
 from __future__ import annotations
 
@@ -72,7 +72,9 @@ def main() -> None:
                 stats = LatencyStats.of(np.concatenate(list(latencies.values())) if latencies else np.array([]))
                 print(f"{mode:8s} {label:8s}: RTF {rtf.group(1) if rtf else '?'}, wall {wall:.1f} s (start-up "
                       f"included); {stats.line('sensor-to-command latency')}")
-                for line in out.splitlines():
+                report = subprocess.run([sys.executable, "-m", "hetform_bringup.cli", "report", str(run_dir / "bag")],
+                                        capture_output=True, text=True, check=False).stdout
+                for line in out.splitlines() + report.splitlines():
                     if line.startswith("host ") and " sent " in line or "latency" in line.lower():
                         print(f"    {line}")
                 if mode == "lockstep":

@@ -142,12 +142,15 @@ def test_realtime_over_hosts_reports_its_latency_next_to_one_host(tmp_path, doma
             # One kernel clock: no command may precede the sample it answers.
             assert stats.count > 100 and stats.negative == 0 and 0 < stats.p50_s <= stats.p99_s <= stats.max_s
         figures[label] = LatencyStats.of(sum((list(x) for x in latencies.values()), []))
-        # The simulator's own latency figures, where the summary has them.
-        summary_lines[label] = [line for line in out.splitlines() if "latency" in line.lower()]
+        # The simulator's own latency figures, where the run summary and `hetform report` have them.
+        report = subprocess.run([sys.executable, "-m", "hetform_bringup.cli", "report",
+                                 str(tmp_path / label.replace(" ", "_") / "bag")], capture_output=True, text=True)
+        assert report.returncode == 0, report.stderr
+        summary_lines[label] = [line for line in (out + report.stdout).splitlines() if "latency" in line.lower()]
     for label, stats in figures.items():
         print(stats.line(f"{label}, sensor-to-command"))
         for line in summary_lines[label]:
-            print(f"{label}, run summary: {line}")
+            print(f"{label}, run summary or report: {line}")
 
 
 def test_graph_premise_holds_across_hosts_and_sigterm_removes_everything(tmp_path, domain_id):
