@@ -156,8 +156,9 @@ def run_prefix(pid: int | None = None) -> str:
 
 
 def plan_hosts(n_hosts: int, agent_nodes: Sequence[str], *, discovery: str = "multicast",
-               prefix: str | None = None, subnet: str = DEFAULT_SUBNET) -> HostPlan:
-    """Host A runs :data:`HOST_A_NODES`; ``agent_nodes`` are split over the other hosts in
+               prefix: str | None = None, subnet: str = DEFAULT_SUBNET,
+               host_a_nodes: Sequence[str] = HOST_A_NODES) -> HostPlan:
+    """Host A runs ``host_a_nodes``; ``agent_nodes`` are split over the other hosts in
     contiguous blocks (all on A when ``n_hosts`` is 1).
 
     :raises HostError: a host count, discovery mode or subnet that does not fit.
@@ -174,7 +175,7 @@ def plan_hosts(n_hosts: int, agent_nodes: Sequence[str], *, discovery: str = "mu
     if not network.is_private or network.num_addresses < n_hosts + 2:
         raise HostError(f"subnet {subnet} must be private with room for {n_hosts} hosts")
     prefix = run_prefix() if prefix is None else prefix
-    blocks: list[list[str]] = [list(HOST_A_NODES)] + [[] for _ in range(n_hosts - 1)]
+    blocks: list[list[str]] = [list(host_a_nodes)] + [[] for _ in range(n_hosts - 1)]
     others = max(1, n_hosts - 1)
     for i, node in enumerate(agent_nodes):
         blocks[(i * others) // len(agent_nodes) + (1 if n_hosts > 1 else 0)].append(node)

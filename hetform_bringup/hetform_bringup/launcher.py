@@ -566,8 +566,9 @@ def _run_on_hosts(plan: RunPlan, progress: Progress, n_hosts: int, discovery: st
 
     previous = signal.signal(signal.SIGTERM, on_sigterm)
     try:
-        host_plan = hosts.plan_hosts(n_hosts, [f"agent_{i}" for i in plan.scenario.node_ids],
-                                     discovery=discovery)
+        host_a = ["sim"] + (["recorder"] if plan.bag is not None else []) + [LAUNCHER_PARTICIPANT]
+        host_plan = hosts.plan_hosts(n_hosts, [f"agent_{i}" for i in plan.scenario.node_ids], discovery=discovery,
+                                     host_a_nodes=host_a)
         with hosts.emulated_network(host_plan):
             for line in host_plan.describe():
                 report(line)

@@ -24,8 +24,8 @@ def test_host_a_runs_sim_recorder_launcher_and_the_agents_are_split_in_blocks():
     assert plan.bridge_netns == "hetform-1-2-3-br"
     assert plan.namespaces == ["hetform-1-2-3-a", "hetform-1-2-3-b", "hetform-1-2-3-c", "hetform-1-2-3-br"]
     assert plan.host_of("agent_4").letter == "C" and plan.host_of("launcher").letter == "A"
-    one = plan_hosts(1, AGENTS, prefix="p")
-    assert one.hosts[0].nodes == ("sim", "recorder", "launcher", *AGENTS)
+    one = plan_hosts(1, AGENTS, prefix="p", host_a_nodes=("sim", "launcher"))
+    assert one.hosts[0].nodes == ("sim", "launcher", *AGENTS)
     six = plan_hosts(6, AGENTS, prefix="p")
     assert [h.nodes for h in six.hosts[1:]] == [(a,) for a in AGENTS]
 
