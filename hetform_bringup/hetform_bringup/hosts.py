@@ -260,36 +260,44 @@ def emulated_network(plan: HostPlan) -> Iterator[HostPlan]:
     """Create the plan's namespaces for the ``with`` body and remove them whatever way it ends.
 
     SIGINT and SIGTERM are held while namespaces are created or removed, so an interrupt can
-    neither leave a half-built network nor cut the removal short.
+    neither leave a half-built network nor cut the removal short (call it from the main thread).
 
     :raises HostError: not possible here, or an ``ip`` command failed (nothing is left behind).
     """
     reason = unavailable_reason()
     if reason is not None:
         raise HostError(reason)
-    held = {signal.SIGINT, signal.SIGTERM}
-    signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    created: list[str] = []  # removed at the end: never a namespace of the same name that was there before
     try:
-        remove_stale()
-        created: list[str] = []
-        try:
+        with _interrupts_held():  # an interrupt held here is raised on leaving, inside the try
+            remove_stale()
             for argv in plan.setup_commands():
                 _ip(argv)
                 if argv[1:3] == ["netns", "add"]:
                     created.append(argv[3])
-        except BaseException:
-            remove(plan, only=created)  # never a namespace of the same name that was there before
-            raise
-    finally:
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
-    try:
         yield plan
     finally:
-        signal.pthread_sigmask(signal.SIG_BLOCK, held)
-        try:
-            remove(plan)
-        finally:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+        with _interrupts_held():
+            remove(plan, only=created)
+
+
+@contextlib.contextmanager
+def _interrupts_held() -> Iterator[None]:
+    """SIGINT and SIGTERM wait until the body is done, then go to their handlers (main thread only).
+
+    Python-level handlers rather than a signal mask: a mask holds only the calling thread, and
+    the kernel gives a process-directed signal to any thread that does not block it.
+    """
+    pending: list[int] = []
+    previous = {s: signal.signal(s, lambda signum, _frame: pending.append(signum))
+                for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+        if pending:
+            signal.raise_signal(pending[0])
 
 
 def _setns(fd: int) -> None:

@@ -543,7 +543,10 @@ def run_run(args: argparse.Namespace) -> int:
           f"{plan.scenario.timing.mode} at {plan.scenario.timing.control_rate_hz:g} Hz, "
           f"{plan.scenario.timing.duration_s:g} s, domain {plan.domain_id}", flush=True)
     progress = Progress(plan.scenario.timing.duration_s, enabled=True)
-    report = lambda line: print(line, flush=True)  # noqa: E731
+
+    def report(line: str) -> None:
+        print(line, flush=True)
+
     if args.hosts is not None:
         code = _run_on_hosts(plan, progress, args.hosts, args.discovery or "multicast", report)
     else:

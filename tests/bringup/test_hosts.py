@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
 import textwrap
@@ -214,3 +215,23 @@ def test_run_options_are_checked_with_one_line_errors(tmp_path, capfd):
     assert capfd.readouterr().err == "error: --discovery applies to emulated hosts only; add --hosts N\n"
     assert hetform(["run", "quickstart", "--hosts", "4", "--run-dir", str(tmp_path / "c")]) == 1
     assert capfd.readouterr().err.splitlines()[-1] == "error: --hosts must be 1..3 for 2 agent node(s), got 4"
+
+
+@needs_namespaces
+def test_ctrl_c_while_the_network_is_built_is_held_until_it_is_complete_then_removes_it(monkeypatch):
+    plan = plan_hosts(3, AGENTS)
+    commands, real_ip = [], hosts._ip
+
+    def ip_then_ctrl_c(argv, check=True):
+        commands.append(argv)
+        if len(commands) == 5:  # mid-build: the bridge exists, host A does not yet
+            os.kill(os.getpid(), signal.SIGINT)
+        return real_ip(argv, check)
+
+    monkeypatch.setattr(hosts, "_ip", ip_then_ctrl_c)
+    with pytest.raises(KeyboardInterrupt):
+        with hosts.emulated_network(plan):
+            pytest.fail("the body must not run after an interrupt")
+    built = [argv for argv in commands if argv in plan.setup_commands()]
+    assert built == plan.setup_commands()  # the build was completed, not cut short
+    assert not set(plan.namespaces) & set(hosts.list_namespaces())
