@@ -94,13 +94,14 @@ def _root_links() -> list[str]:
 
 
 def _summary(out: str) -> list[str]:
-    keep = ("RMS formation error", "settling time", "max RMS error", "recorded ")
+    keep = ("RMS formation error", "settling time", "max RMS error")
     return [line for line in out.splitlines() if line.startswith(keep)]
 
 
 def test_example2_lockstep_over_three_hosts_records_bit_identical_bags(tmp_path, domain_id):
-    """Simulator and recorder on A, agents 1-3 on B and 4-5 on C: every recorded message of every
-    topic is byte for byte the single-host run's, and the data did cross the emulated network."""
+    """Simulator and recorder on A, agents 1-3 on B and 4-5 on C: the recorded /sim/ground_truth
+    is byte for byte the single-host run's, every other topic carries the same messages, the
+    summary is the same, and the data did cross the emulated network."""
     args = ["example2_triangle", "--duration", "3"]
     one_code, one_out = Run(args, tmp_path / "one", domain_id).finish()
     assert one_code == 0, one_out
@@ -118,7 +119,7 @@ def test_example2_lockstep_over_three_hosts_records_bit_identical_bags(tmp_path,
     assert sorted(three) == sorted(one)
     for topic in one:
         assert list(dict.fromkeys(three[topic])) == list(dict.fromkeys(one[topic])), topic
-    assert _summary(out)[:3] == _summary(one_out)[:3]
+    assert len(_summary(out)) == 3 and _summary(out) == _summary(one_out)
     assert _counts(out)["/sim/ground_truth"] == _counts(one_out)["/sim/ground_truth"] == 301
     sent = {m.group(1): float(m.group(2)) for m in re.finditer(r"^host ([A-C]): sent ([\d.]+) MB", out, re.M)}
     assert set(sent) == {"A", "B", "C"} and min(sent.values()) > 0.1, sent
