@@ -11,6 +11,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FormationStatus.msg"
   "msg/VehicleState.msg"
   "msg/GroundTruth.msg"
+  "msg/RunStats.msg"
   DEPENDENCIES std_msgs geometry_msgs)
 ament_export_dependencies(rosidl_default_runtime)
 

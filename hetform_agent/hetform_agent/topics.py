@@ -15,6 +15,8 @@ QoS per topic, and why:
   TRANSIENT_LOCAL in both modes (for recording: nothing lost).
 - `/sim/markers`: RELIABLE / KEEP_LAST(1) / TRANSIENT_LOCAL, low rate (visualisation wants the
   newest, also when it joins late).
+- `/sim/run_stats`: RELIABLE / KEEP_LAST(1) / TRANSIENT_LOCAL, once at the end of a run (the
+  launcher and the recorder get it even if they match it late).
 - `/clock`: RELIABLE / KEEP_LAST(100) / TRANSIENT_LOCAL, so a recorder has every tick; rclpy's
   time source subscribes BEST_EFFORT / VOLATILE, which matches and gets no history.
 """
@@ -65,6 +67,7 @@ def status_topic(agent_id: int) -> str:
 GNSS_TOPIC = "/agent_0/gnss"
 GROUND_TRUTH_TOPIC = "/sim/ground_truth"
 MARKERS_TOPIC = "/sim/markers"
+RUN_STATS_TOPIC = "/sim/run_stats"
 CLOCK_TOPIC = "/clock"
 
 
@@ -97,6 +100,11 @@ def record_qos() -> QoSProfile:
 
 def markers_qos() -> QoSProfile:
     """QoS of ``/sim/markers``."""
+    return _profile(True, 1)
+
+
+def run_stats_qos() -> QoSProfile:
+    """QoS of ``/sim/run_stats``."""
     return _profile(True, 1)
 
 

@@ -29,6 +29,10 @@ from .scenario import Scenario, ScenarioError, resolve
 
 RUNS_DIR = Path("runs")
 EXIT_OK, EXIT_ERROR, EXIT_DIVERGED, EXIT_NODE_DIED, EXIT_INTERRUPTED = 0, 1, 3, 4, 130
+EXIT_FELL_BEHIND = 5
+"""``--strict-realtime``: the run completed but did not keep real time (docs/realtime.md)."""
+RUN_STATS_WAIT_S = 2.0
+"""Longest the launcher waits for /sim/run_stats after the simulator ended [s]."""
 PROGRESS_PERIOD_S = 0.5
 LAUNCHER_PARTICIPANT = "launcher"
 """The launcher's ground-truth watch is a lockstep participant: its summary misses no step."""
@@ -189,6 +193,13 @@ class GroundTruthWatch:
         self._rms: list[float] = []
         self.first_wall: float | None = None
         self.last_wall: float | None = None
+        self.timing = None
+        """The simulator's RunTiming from /sim/run_stats (None until it arrives)."""
+
+    def on_run_stats(self, msg) -> None:
+        """Subscription callback of /sim/run_stats."""
+        from hetform_sim.messages import run_timing_of
+        self.timing = run_timing_of(msg)
 
     def on_ground_truth(self, msg) -> None:
         """Subscription callback."""
@@ -264,8 +275,8 @@ def _watch_node(context, watch: GroundTruthWatch):
 
     from builtin_interfaces.msg import Time
     from hetform_agent.topics import (GROUND_TRUTH_TOPIC, NO_PUBLISHER_EVENTS, NO_SUBSCRIPTION_EVENTS,
-                                      progress_topic, record_qos)
-    from hetform_msgs.msg import GroundTruth
+                                      RUN_STATS_TOPIC, progress_topic, record_qos, run_stats_qos)
+    from hetform_msgs.msg import GroundTruth, RunStats
     from rosgraph_msgs.msg import Clock as ClockMsg
 
     node = Node(LAUNCHER_PARTICIPANT, namespace="/hetform", context=context)
@@ -274,6 +285,8 @@ def _watch_node(context, watch: GroundTruthWatch):
     watch.report_progress = lambda stamp: progress.publish(ClockMsg(clock=stamp))
     subscription = node.create_subscription(GroundTruth, GROUND_TRUTH_TOPIC, watch.on_ground_truth, record_qos(),
                                             event_callbacks=NO_SUBSCRIPTION_EVENTS)
+    node.create_subscription(RunStats, RUN_STATS_TOPIC, watch.on_run_stats, run_stats_qos(),
+                             event_callbacks=NO_SUBSCRIPTION_EVENTS)
 
     def announce() -> None:
         # Ready once the ground truth is matched: the simulator starts only after this.
@@ -311,8 +324,11 @@ class _Interrupted(Exception):
     pass
 
 
-def run_processes(plan: RunPlan, progress: Progress, report=print) -> int:
-    """Run every node as its own process until the simulator ends; returns the exit code."""
+def run_processes(plan: RunPlan, progress: Progress, report=print, timings: list | None = None) -> int:
+    """Run every node as its own process until the simulator ends; returns the exit code.
+
+    :param timings: receives the simulator's RunTiming (from /sim/run_stats) if it came.
+    """
     import rclpy
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
@@ -362,6 +378,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print) -> int:
                     report(f"error: {child.name} died ({kill_signal_name(exit_code)}) at t = {t}: "
                            f"{child.last_log_line() or 'no output'}; the others continue")
                     code = EXIT_NODE_DIED
+        _await_run_stats(executor, watch)
         sim_code = sim.poll()
         if sim_code != 0:
             reason = sim.last_log_line() or kill_signal_name(sim_code)
@@ -381,7 +398,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print) -> int:
         context.try_shutdown()
         for s, handler in previous.items():
             signal.signal(s, handler)
-    _print_summary(plan, watch, report)
+    _print_summary(plan, watch, report, timings)
     left = group.alive_pids()
     if left:
         report(f"error: processes still running after the stop: {left}")
@@ -392,8 +409,11 @@ def run_processes(plan: RunPlan, progress: Progress, report=print) -> int:
 # -- every node in this process ---------------------------------------------------------------
 
 
-def run_in_process(plan: RunPlan, progress: Progress, report=print) -> int:
-    """Run the simulator, every agent and the recorder on one executor in this process."""
+def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: list | None = None) -> int:
+    """Run the simulator, every agent and the recorder on one executor in this process.
+
+    :param timings: receives the simulator's RunTiming (from /sim/run_stats) if it came.
+    """
     import rclpy
     from rclpy.context import Context
 
@@ -438,6 +458,7 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print) -> int:
                     nodes.remove(agents[agent])
                     report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault stop_agent)")
                     del stops[agent]
+        _await_run_stats(executor, watch)
         outcome = sim.done.result()
         if outcome.exit_code != 0:
             code = EXIT_DIVERGED if outcome.exit_code == EXIT_DIVERGED else EXIT_ERROR
@@ -456,8 +477,15 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print) -> int:
             executor.remove_node(n)
             n.destroy_node()
         context.try_shutdown()
-    _print_summary(plan, watch, report)
+    _print_summary(plan, watch, report, timings)
     return code
+
+
+def _await_run_stats(executor, watch: GroundTruthWatch) -> None:
+    """Spin until /sim/run_stats is in (it goes out just before the final ground truth), bounded."""
+    deadline = time.monotonic() + RUN_STATS_WAIT_S
+    while watch.timing is None and watch.latest is not None and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
 
 
 def _as_parameters(values: dict) -> list:
@@ -465,8 +493,13 @@ def _as_parameters(values: dict) -> list:
     return [Parameter(name, value=value) for name, value in values.items()]
 
 
-def _print_summary(plan: RunPlan, watch: GroundTruthWatch, report) -> None:
+def _print_summary(plan: RunPlan, watch: GroundTruthWatch, report, timings: list | None = None) -> None:
+    """Print the run's summary; the simulator's RunTiming, if it came, is appended to ``timings``."""
+    if timings is not None and watch.timing is not None:
+        timings.append(watch.timing)
     for line in watch.summary(plan.scenario.timing.duration_s).lines():
+        report(line)
+    for line in watch.timing.lines() if watch.timing is not None else ["timing: no /sim/run_stats received"]:
         report(line)
     if plan.bag is not None and (plan.bag / "metadata.yaml").exists():
         import yaml
@@ -489,6 +522,8 @@ def add_run_arguments(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("scenario", help="a scenario file or a shipped scenario name")
     parser.add_argument("--in-process", action="store_true", help="every node in this process")
     parser.add_argument("--realtime", action="store_true", help="wall-clock stepping instead of lockstep")
+    parser.add_argument("--strict-realtime", action="store_true",
+                        help=f"--realtime, and exit {EXIT_FELL_BEHIND} if the run did not keep real time")
     parser.add_argument("--duration", type=float, metavar="S", help="simulated seconds (overrides the scenario)")
     parser.add_argument("--record", type=Path, metavar="BAG", help="record into this bag folder")
     parser.add_argument("--no-record", action="store_true", help="do not record (overrides the scenario)")
@@ -510,7 +545,8 @@ def run_run(args: argparse.Namespace) -> int:
     try:
         plan = plan_run(args.scenario, run_dir=args.run_dir, bag=args.record,
                         record=False if args.no_record else None, topics=args.topics, duration_s=args.duration,
-                        realtime=args.realtime, domain_id=args.domain, controller_preset=args.controller_preset)
+                        realtime=args.realtime or args.strict_realtime, domain_id=args.domain,
+                        controller_preset=args.controller_preset)
     except ScenarioError as err:
         for line in err.lines():
             print(line, file=sys.stderr)
@@ -526,7 +562,13 @@ def run_run(args: argparse.Namespace) -> int:
           f"{plan.scenario.timing.duration_s:g} s, domain {plan.domain_id}", flush=True)
     progress = Progress(plan.scenario.timing.duration_s, enabled=True)
     runner = run_in_process if args.in_process else run_processes
-    code = runner(plan, progress, report=lambda line: print(line, flush=True))
+    timings: list = []
+    code = runner(plan, progress, report=lambda line: print(line, flush=True), timings=timings)
+    if args.strict_realtime and code == EXIT_OK and not (timings and timings[0].kept_up):
+        print("error: --strict-realtime: the run did not keep real time" if timings else
+              "error: --strict-realtime: no /sim/run_stats received, cannot tell whether it kept real time",
+              file=sys.stderr)
+        code = EXIT_FELL_BEHIND
     if args.plots and plan.bag is not None and code in (EXIT_OK, EXIT_NODE_DIED):
         from .plot import plot_run
         from .report import load_run

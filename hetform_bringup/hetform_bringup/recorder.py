@@ -52,7 +52,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from hetform_agent.topics import (CLOCK_TOPIC, GNSS_TOPIC, GROUND_TRUTH_TOPIC, MARKERS_TOPIC,
                                   NO_SUBSCRIPTION_EVENTS, cmd_topic,
                                   motion_topic, neighbour_motion_topic, progress_topic, record_qos,
-                                  relative_pose_topic, status_topic)
+                                  RUN_STATS_TOPIC, relative_pose_topic, status_topic)
 from hetform_bringup.bag import DEFAULT_CHUNK_SIZE, BagError, BagWriter, QosSpec, header_stamp_ns
 from hetform_bringup.interfaces import InterfaceError, message_class, normalise_type
 
@@ -85,7 +85,7 @@ _T = {
     "clock": "rosgraph_msgs/msg/Clock", "gt": "hetform_msgs/msg/GroundTruth",
     "markers": "visualization_msgs/msg/MarkerArray", "motion": "hetform_msgs/msg/BodyMotion",
     "pose": "hetform_msgs/msg/RelativePose", "cmd": "hetform_msgs/msg/ControlInput",
-    "status": "hetform_msgs/msg/FormationStatus", "gnss": "geometry_msgs/msg/PointStamped",
+    "status": "hetform_msgs/msg/FormationStatus", "run_stats": "hetform_msgs/msg/RunStats", "gnss": "geometry_msgs/msg/PointStamped",
 }
 
 
@@ -99,7 +99,7 @@ def graph_topics(node_ids: Iterable[int], edges: Iterable[tuple[int, int]], vehi
     :param markers: the simulator publishes ``/sim/markers``.
     :returns: (topic, 'pkg/msg/Type') pairs.
     """
-    topics = [(CLOCK_TOPIC, _T["clock"]), (GROUND_TRUTH_TOPIC, _T["gt"])]
+    topics = [(CLOCK_TOPIC, _T["clock"]), (GROUND_TRUTH_TOPIC, _T["gt"]), (RUN_STATS_TOPIC, _T["run_stats"])]
     if markers:
         topics.append((MARKERS_TOPIC, _T["markers"]))
     if vehicle_leader:

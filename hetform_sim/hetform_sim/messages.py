@@ -12,9 +12,10 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
 from rosgraph_msgs.msg import Clock
 
-from hetform_msgs.msg import BodyMotion, ControlInput, GroundTruth, RelativePose, VehicleState
+from hetform_msgs.msg import BodyMotion, ControlInput, GroundTruth, RelativePose, RunStats, VehicleState
 
 from .markers import VehiclePose
+from .timekeeping import AgentTiming, RunTiming
 from .world import LEADER_ID, LinkSample, MotionSample, VehicleTruth
 
 WORLD_FRAME = "world"
@@ -136,3 +137,30 @@ def marker_poses(truths: Sequence[VehicleTruth]) -> list[VehiclePose]:
         desired = None if truth.id == LEADER_ID else (truth.x - ex, truth.y - ey)
         poses.append(VehiclePose(truth.id, truth.vehicle_type, truth.x, truth.y, truth.theta, desired))
     return poses
+
+
+def run_stats_message(timing: RunTiming, stamp: Stamp) -> RunStats:
+    """``/sim/run_stats`` of a finished run (its end time as the header stamp)."""
+    msg = RunStats(mode=timing.mode, steps=timing.steps, control_period_s=timing.control_period_s,
+                   wall_s=timing.wall_s, real_time_factor=timing.real_time_factor, overruns=timing.overruns,
+                   overrun_tolerance_s=timing.overrun_tolerance_s, max_lag_s=timing.max_lag_s,
+                   kept_up=timing.kept_up)
+    set_stamp(msg.header.stamp, stamp)
+    agents = timing.agents
+    msg.ids = [a.id for a in agents]
+    msg.on_time, msg.late, msg.missing = [a.on_time for a in agents], [a.late for a in agents], \
+        [a.missing for a in agents]
+    msg.latency_p50_s = [a.latency_p50_s for a in agents]
+    msg.latency_p99_s = [a.latency_p99_s for a in agents]
+    msg.latency_max_s = [a.latency_max_s for a in agents]
+    return msg
+
+
+def run_timing_of(msg: RunStats) -> RunTiming:
+    """The :class:`RunTiming` a ``/sim/run_stats`` message carries (``kept_up`` is recomputed)."""
+    agents = tuple(AgentTiming(int(i), int(a), int(b), int(c), float(p50), float(p99), float(m))
+                   for i, a, b, c, p50, p99, m in zip(msg.ids, msg.on_time, msg.late, msg.missing,
+                                                      msg.latency_p50_s, msg.latency_p99_s, msg.latency_max_s))
+    return RunTiming(msg.mode, int(msg.steps), float(msg.control_period_s), float(msg.wall_s),
+                     float(msg.real_time_factor), int(msg.overruns), float(msg.overrun_tolerance_s),
+                     float(msg.max_lag_s), agents)

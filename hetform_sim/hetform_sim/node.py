@@ -23,9 +23,17 @@ STARTING (timer: wait until every per-agent topic is matched and every participa
 releases it, integrates to t_{k+1} and publishes step k+1 at once; the timer re-sends
 unanswered steps and gives up on dead agents and participants) -> FINISHING (the last ground
 truth is out; wait for participants to report it) -> DONE (``done`` holds the RunOutcome).
-Realtime: after the same start gate a wall timer at ``control_rate_hz`` steps the world with
-the latest valid command of each agent held, and publishes the same topics (``links_up`` empty);
-participants gate only the start and the end (a wall clock cannot wait for them).
+Realtime (docs/realtime.md): after the same start gate, step k is due at start + k h on the
+steady clock; a wall timer at ``control_rate_hz`` publishes every step that is due (catching up
+after a late tick, within one period of work per tick), with the newest valid command of each
+agent held; a step published more than half a period late is an overrun, counted and logged at
+most once per second with its lag. The same topics go out (``links_up`` empty); participants
+gate only the start and the end (a wall clock cannot wait for them).
+
+Both modes keep a :class:`~hetform_sim.timekeeping.CommandLedger` (commands on time, late or
+missing per agent, and their latency on this node's clock) and publish the run's
+:class:`~hetform_sim.timekeeping.RunTiming` once on ``/sim/run_stats`` (RunStats, latched) just
+before the final ground truth; ``timing`` holds it too.
 
 Every command goes through the world's guards (non-finite or out-of-limit inputs are rejected,
 counted, logged at most once per second per agent, and the last valid command is held). A
@@ -34,6 +42,7 @@ divergence publishes the ground truth of the diverged instant, then ends the run
 """
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 import sys
@@ -54,14 +63,15 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from visualization_msgs.msg import MarkerArray
 
 from hetform_agent import topics
-from hetform_msgs.msg import BodyMotion, ControlInput, GroundTruth, RelativePose
+from hetform_msgs.msg import BodyMotion, ControlInput, GroundTruth, RelativePose, RunStats
 
 from .lockstep import AnswerBook, ProgressGate
 from .markers import build_markers
 from .messages import (clock_message, commanded_actuators, fill_gnss, fill_ground_truth, fill_motion,
                        fill_relative_pose, gnss_message, ground_truth_message, marker_poses, motion_message,
-                       relative_pose_message, set_stamp, stamp_of)
+                       relative_pose_message, run_stats_message, set_stamp, stamp_of)
 from .parameters import SimulatorParameterError, read_settings, read_world
+from .timekeeping import DEFAULT_TOLERANCE_PERIODS, CommandLedger, Deadlines, RunTiming, run_timing
 from .world import LEADER_ID, CommandRejected, Divergence, World, WorldConfigError
 
 EXIT_OK = 0
@@ -79,6 +89,8 @@ _WAIT_LOG_S = 2.0
 """Wall period of the 'waiting for ...' log while starting [s]."""
 _REJECT_LOG_S = 1.0
 """At most one rejected-command warning per agent per this many wall seconds [s]."""
+_OVERRUN_LOG_S = 1.0
+"""At most one overrun warning per this many wall seconds [s]."""
 
 # The default QoS-event handlers are waitables rebuilt into every wait set; on the per-step
 # topics they cost a third of the step rate, and all QoS comes from hetform_agent.topics anyway.
@@ -95,10 +107,11 @@ class Phase(enum.Enum):
 
 @dataclass(frozen=True)
 class RunOutcome:
-    """How a run ended: the process exit code and a one-line message."""
+    """How a run ended: the process exit code, a one-line message and how it kept time."""
 
     exit_code: int
     message: str
+    timing: RunTiming | None = None
 
 
 class _LinkOut:
@@ -133,7 +146,7 @@ class SimulatorNode(Node):
 
     Attributes for callers: ``phase``, ``steps`` (control periods integrated), ``rejected``
     (rejected commands per agent), ``unresponsive`` (agents ever given up), ``resends``,
-    ``step_rate`` (steps per wall second), ``outcome``.
+    ``step_rate`` (steps per wall second), ``outcome``, ``timing`` (the run's RunTiming once it ended).
 
     :raises SimulatorParameterError: for missing, mistyped or inconsistent parameters.
     """
@@ -156,6 +169,11 @@ class SimulatorNode(Node):
         self.resends = 0
         self._lockstep = self.settings.mode == "lockstep"
         self._period_ns = 1e9 / self.settings.control_rate_hz
+        self._ledger = CommandLedger(self.world.agent_ids)
+        self._deadlines: Deadlines | None = None
+        self._next_overrun_log = 0
+        self._overruns_logged = 0
+        self.timing: RunTiming | None = None
         self._answers = AnswerBook(self.world.agent_ids, self.settings.agent_timeout_s, self.settings.resend_s)
         self._gate = ProgressGate(self.settings.participants, self.settings.participant_window,
                                   self.settings.agent_timeout_s)
@@ -170,6 +188,7 @@ class SimulatorNode(Node):
         self._steady = Clock(clock_type=ClockType.STEADY_TIME)
         self._created_at = time.monotonic()
         self._run_started_at: float | None = None
+        self._start_ns = 0
         self._ended_at: float | None = None
         self._next_wait_log = self._created_at + _WAIT_LOG_S
         self._tick = self.create_timer(_TICK_S, self._on_tick, clock=self._steady)
@@ -186,6 +205,8 @@ class SimulatorNode(Node):
         self._truth_pub = self.create_publisher(GroundTruth, topics.GROUND_TRUTH_TOPIC, topics.record_qos(),
                                                 event_callbacks=topics.NO_PUBLISHER_EVENTS)
         self._truth_msg = ground_truth_message(world.ground_truth())
+        self._stats_pub = self.create_publisher(RunStats, topics.RUN_STATS_TOPIC, topics.run_stats_qos(),
+                                                event_callbacks=topics.NO_PUBLISHER_EVENTS)
         self._markers_every = self.settings.markers_every
         self._markers_pub = (self.create_publisher(MarkerArray, topics.MARKERS_TOPIC, topics.markers_qos())
                              if self._markers_every else None)
@@ -243,6 +264,13 @@ class SimulatorNode(Node):
         t = world.t
         stamp = stamp_of(t)
         self._stamp = stamp
+        if not final:
+            now_ns = time.monotonic_ns()
+            self._ledger.published(self.steps, now_ns)
+            if self._deadlines is not None:
+                self._record_lag(now_ns)
+        else:
+            self._publish_run_stats(stamp)
         set_stamp(self._clock_msg.clock, stamp)
         self._clock_pub.publish(self._clock_msg)
         truths = world.ground_truth()
@@ -277,6 +305,25 @@ class SimulatorNode(Node):
                 msg.links_up = [j for j in measurement.links_up[agent_id] if (j, agent_id) in fresh]
             publisher.publish(msg)
 
+    def _record_lag(self, now_ns: int) -> None:
+        """Realtime: the step going out now against its deadline; overruns are logged, rate-limited."""
+        deadlines = self._deadlines
+        lag_ns = deadlines.record(self.steps, now_ns)
+        if lag_ns > deadlines.tolerance_ns and now_ns >= self._next_overrun_log:
+            self._next_overrun_log = now_ns + int(_OVERRUN_LOG_S * 1e9)
+            since = deadlines.overruns - self._overruns_logged
+            self._overruns_logged = deadlines.overruns
+            self.get_logger().warning(
+                f"realtime overrun: step {self.steps} (t = {self.world.t:.3f} s) published {lag_ns * 1e-6:.1f} ms"
+                f" after its deadline; {since} overrun(s) since the last report, {deadlines.overruns} in all")
+
+    def _publish_run_stats(self, stamp: tuple[int, int]) -> None:
+        """The run's timing on /sim/run_stats, once, before the final ground truth."""
+        wall_ns = time.monotonic_ns() - self._start_ns
+        self.timing = run_timing(self.settings.mode, self.settings.control_period_s, wall_ns, self._ledger,
+                                 self._deadlines)
+        self._stats_pub.publish(run_stats_message(self.timing, stamp))
+
     def _resend(self, agent_id: int) -> None:
         """Publish the open step's messages to one agent again (it answers with its cached command)."""
         for key in self._delivered:
@@ -293,6 +340,7 @@ class SimulatorNode(Node):
     def _advance(self) -> None:
         """Apply this step's commands (guarded), integrate to t_{k+1}, publish the next step."""
         commands, self._pending = self._pending, {}
+        self._ledger.close()
         try:
             rejected = self.world.step(commands)
         except Divergence as err:
@@ -337,10 +385,15 @@ class SimulatorNode(Node):
     def _on_cmd(self, agent_id: int, msg: ControlInput) -> None:
         if self.phase is not Phase.RUNNING:
             return
-        if not self._lockstep:
-            self._pending[agent_id] = commanded_actuators(msg)
-            return
         stamp = msg.header.stamp
+        newest = self._ledger.received(agent_id, round((stamp.sec * 1_000_000_000 + stamp.nanosec) / self._period_ns),
+                                       time.monotonic_ns())
+        if not self._lockstep:
+            # A real actuator applies whatever it received last: an on-time command, else the
+            # newest late one, else (nothing new) the world holds the previous one.
+            if newest:
+                self._pending[agent_id] = commanded_actuators(msg)
+            return
         counts, revived = self._answers.answer(agent_id, (stamp.sec, stamp.nanosec) == self._stamp)
         if revived:
             self.get_logger().info(f"agent {agent_id} is answering again at t = {self.world.t:.3f} s")
@@ -359,8 +412,14 @@ class SimulatorNode(Node):
             self._check_finished()
 
     def _on_realtime_tick(self) -> None:
-        if self.phase is Phase.RUNNING:
+        """Publish every step that is due; after a late tick catch up, within one period of work."""
+        now_ns = time.monotonic_ns()
+        budget_end = now_ns + self._deadlines.period_ns
+        due = self._deadlines.due(now_ns)
+        while self.phase is Phase.RUNNING and self.steps < due:
             self._advance()
+            if time.monotonic_ns() > budget_end:
+                break
 
     def _on_tick(self) -> None:
         now = time.monotonic()
@@ -424,13 +483,18 @@ class SimulatorNode(Node):
     def _start(self, now: float) -> None:
         self.phase = Phase.RUNNING
         self._run_started_at = now
+        self._start_ns = time.monotonic_ns()
+        if not self._lockstep:
+            # The timer's phase is taken when it is created, just after start: tick k is never
+            # before step k's deadline, so it always finds that step due.
+            period_ns = round(self._period_ns)
+            self._deadlines = Deadlines(period_ns, self._start_ns, round(DEFAULT_TOLERANCE_PERIODS * period_ns))
+            self._realtime_timer = self.create_timer(self.settings.control_period_s, self._on_realtime_tick,
+                                                     clock=self._steady)
         self._publish_sample(final=False)
         if self._lockstep:
             self._answers.open(now)
             self._try_advance()
-        else:
-            self._realtime_timer = self.create_timer(self.settings.control_period_s, self._on_realtime_tick,
-                                                     clock=self._steady)
 
     def _finish(self, outcome: RunOutcome) -> None:
         """The last ground truth is out: wait for the participants to report it, then complete."""
@@ -457,8 +521,12 @@ class SimulatorNode(Node):
         self._tick.cancel()
         if self._ended_at is None:
             self._ended_at = time.monotonic()
+        if self.timing is not None:
+            outcome = dataclasses.replace(outcome, timing=self.timing)
         if outcome.exit_code == EXIT_OK or outcome.exit_code == EXIT_DIVERGED:
             self.get_logger().info(self._summary(outcome))
+            for line in self.timing.lines() if self.timing is not None else ():
+                self.get_logger().info(line)
         else:
             self.get_logger().error(outcome.message)
         self.outcome = outcome

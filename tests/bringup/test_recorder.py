@@ -172,7 +172,7 @@ def test_graph_topics_follow_design_notes_section_1():
     topics = graph_topics([1, 2], [(0, 1), (1, 2)], vehicle_leader=False)
     names = [t for t, _ in topics]
     assert names == [
-        "/clock", "/sim/ground_truth", "/sim/markers",
+        "/clock", "/sim/ground_truth", "/sim/run_stats", "/sim/markers",
         "/agent_1/motion", "/agent_1/cmd", "/agent_1/status",
         "/agent_2/motion", "/agent_2/cmd", "/agent_2/status",
         "/agent_1/neighbors/agent_0/relative_pose", "/agent_1/neighbors/agent_0/motion",

@@ -285,13 +285,13 @@ def _graph(context, params):
 
 
 def test_publishes_exactly_the_topics_of_the_graph(ros_context):
-    common = {topics.CLOCK_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.MARKERS_TOPIC}
+    common = {topics.CLOCK_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.MARKERS_TOPIC, topics.RUN_STATS_TOPIC}
     published, subscribed = _graph(ros_context, virtual_leader())
     assert published == common | {topics.motion_topic(1), topics.relative_pose_topic(1, 0),
                                   topics.neighbour_motion_topic(1, 0)}
     assert subscribed == {topics.cmd_topic(1)}
     published, subscribed = _graph(ros_context, {**chain(), "participants": ["recorder"], "markers_rate_hz": 0.0})
-    assert published == {topics.CLOCK_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.GNSS_TOPIC} | {
+    assert published == {topics.CLOCK_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.RUN_STATS_TOPIC, topics.GNSS_TOPIC} | {
         topics.motion_topic(i) for i in range(3)} | {
         f(i, j) for j, i in ((0, 1), (1, 2)) for f in (topics.relative_pose_topic, topics.neighbour_motion_topic)}
     assert subscribed == {topics.cmd_topic(i) for i in range(3)} | {topics.progress_topic("recorder")}

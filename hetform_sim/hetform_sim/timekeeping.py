@@ -1,0 +1,212 @@
+"""How a run keeps time, on the simulator's own wall clock, without ROS (docs/realtime.md).
+
+:class:`Deadlines`: in realtime, step k is due at ``start + k h``; a step published more than
+``tolerance`` after its deadline is an overrun, counted, never absorbed.
+:class:`CommandLedger`: per agent, whether the command stamped t_k reached the simulator
+before step k was integrated (on time), after it (late) or never (missing), and the latency
+from publishing the sample of step k to receiving that command. Both modes keep the ledger;
+in lockstep every live agent is on time by construction.
+:class:`RunTiming`: the figures of a finished run, as the summary, the report and
+``/sim/run_stats`` carry them. Wall times are passed in as integer nanoseconds of one
+monotonic clock, so everything here is deterministic to test and needs no clock sync.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+import numpy as np
+
+MIN_REALTIME_FACTOR = 0.99
+"""A realtime run kept up if it achieved at least this real-time factor ..."""
+MAX_OVERRUN_FRACTION = 0.005
+"""... and fewer than this fraction of its steps were overruns."""
+DEFAULT_TOLERANCE_PERIODS = 0.5
+"""Default overrun tolerance in control periods: half a period late is a missed deadline."""
+_HISTORY = 1024
+"""Publication times kept for latency (a command older than this many steps has none)."""
+
+
+class Deadlines:
+    """Realtime deadlines: step k is due at ``start_ns + k * period_ns``.
+
+    :param period_ns: the control period h [ns].
+    :param start_ns: wall time of step 0 [ns].
+    :param tolerance_ns: a step published later than its deadline by more than this is an overrun [ns].
+    """
+
+    def __init__(self, period_ns: int, start_ns: int, tolerance_ns: int) -> None:
+        self.period_ns = period_ns
+        self.start_ns = start_ns
+        self.tolerance_ns = tolerance_ns
+        self.overruns = 0
+        self.max_lag_ns = 0
+
+    def due(self, now_ns: int) -> int:
+        """The newest step whose deadline has passed at ``now_ns`` (0 before the first period ends)."""
+        return max(0, (now_ns - self.start_ns) // self.period_ns)
+
+    def record(self, step: int, now_ns: int) -> int:
+        """Step ``step`` is being published at ``now_ns``; returns its lag behind the deadline [ns].
+
+        A lag beyond the tolerance counts one overrun.
+        """
+        lag = now_ns - (self.start_ns + step * self.period_ns)
+        if lag > self.tolerance_ns:
+            self.overruns += 1
+        if lag > self.max_lag_ns:
+            self.max_lag_ns = lag
+        return lag
+
+
+class CommandLedger:
+    """Per agent: commands on time, late or missing, and their latency.
+
+    :param agent_ids: every agent that answers steps.
+    """
+
+    def __init__(self, agent_ids: Iterable[int]) -> None:
+        self.agent_ids = tuple(sorted(agent_ids))
+        self.on_time = dict.fromkeys(self.agent_ids, 0)
+        self.late = dict.fromkeys(self.agent_ids, 0)
+        self.latencies_ns: dict[int, list[int]] = {i: [] for i in self.agent_ids}
+        self.closed = 0
+        """Steps integrated so far."""
+        self._newest: dict[int, int] = {}
+        self._answered: set[int] = set()
+        self._published = [-1] * _HISTORY
+        self._published_at = [0] * _HISTORY
+
+    def published(self, step: int, now_ns: int) -> None:
+        """The sample of ``step`` started going out at ``now_ns``: it is the open step."""
+        slot = step % _HISTORY
+        self._published[slot], self._published_at[slot] = step, now_ns
+
+    def received(self, agent_id: int, step: int, now_ns: int) -> bool:
+        """Agent ``agent_id``'s command stamped t_``step`` arrived at ``now_ns``.
+
+        :returns: True if it is the agent's newest command so far (the one to hold), False for a
+            repeat or an out-of-order one (not counted again).
+        """
+        if step <= self._newest.get(agent_id, -1):
+            return False
+        self._newest[agent_id] = step
+        slot = step % _HISTORY
+        if self._published[slot] == step:
+            self.latencies_ns[agent_id].append(now_ns - self._published_at[slot])
+        if step >= self.closed:
+            self._answered.add(agent_id)
+        else:
+            self.late[agent_id] += 1
+        return True
+
+    def close(self) -> None:
+        """The open step is integrated now: whoever answered it was on time."""
+        for agent_id in self._answered:
+            self.on_time[agent_id] += 1
+        self._answered.clear()
+        self.closed += 1
+
+    def missing(self, agent_id: int) -> int:
+        """Steps integrated whose command from ``agent_id`` never arrived (so far)."""
+        return self.closed - self.on_time[agent_id] - self.late[agent_id]
+
+
+@dataclass(frozen=True)
+class AgentTiming:
+    """One agent's punctuality and latency (latencies [s], NaN without any sample)."""
+
+    id: int
+    on_time: int
+    late: int
+    missing: int
+    latency_p50_s: float
+    latency_p99_s: float
+    latency_max_s: float
+
+
+@dataclass(frozen=True)
+class RunTiming:
+    """How a run kept time: the figures of ``/sim/run_stats``, the summary and the report."""
+
+    mode: str
+    steps: int
+    control_period_s: float
+    wall_s: float
+    real_time_factor: float
+    overruns: int
+    overrun_tolerance_s: float
+    max_lag_s: float
+    agents: tuple[AgentTiming, ...]
+
+    @property
+    def kept_up(self) -> bool:
+        """Realtime: RTF >= MIN_REALTIME_FACTOR and overruns < MAX_OVERRUN_FRACTION of the steps.
+
+        Lockstep never has to keep up with a wall clock: always True.
+        """
+        if self.mode != "realtime":
+            return True
+        return (self.real_time_factor >= MIN_REALTIME_FACTOR
+                and self.overruns < MAX_OVERRUN_FRACTION * max(self.steps, 1))
+
+    def lines(self) -> list[str]:
+        """The figures as the run summary and ``hetform report`` print them."""
+        out = [f"{self.mode}: {self.steps} steps of {self.control_period_s * 1e3:g} ms in {self.wall_s:.2f} s wall,"
+               f" achieved real-time factor {self.real_time_factor:.3f}x"]
+        if self.mode == "realtime":
+            out.append(f"overruns (> {self.overrun_tolerance_s * 1e3:g} ms behind start + k h): {self.overruns}"
+                       f" ({100.0 * self.overruns / max(self.steps, 1):.2f} % of steps), max lag"
+                       f" {self.max_lag_s * 1e3:.1f} ms")
+            if not self.kept_up:
+                out.append(f"realtime NOT kept: needs RTF >= {MIN_REALTIME_FACTOR:g} and overruns <"
+                           f" {100 * MAX_OVERRUN_FRACTION:g} % of steps")
+        out.append(f"  {'agent':>5} {'on time':>8} {'late':>6} {'missing':>8} {'p50 [ms]':>9} {'p99 [ms]':>9}"
+                   f" {'max [ms]':>9}   (command latency: sample out -> command in, simulator clock)")
+        out += [f"  {a.id:>5} {a.on_time:>8} {a.late:>6} {a.missing:>8} {a.latency_p50_s * 1e3:>9.2f}"
+                f" {a.latency_p99_s * 1e3:>9.2f} {a.latency_max_s * 1e3:>9.2f}" for a in self.agents]
+        return out
+
+    def as_dict(self) -> dict:
+        """JSON-ready: every field, ``kept_up`` and one entry per agent."""
+        return {"mode": self.mode, "steps": self.steps, "control_period_s": self.control_period_s,
+                "wall_s": self.wall_s, "real_time_factor": self.real_time_factor, "overruns": self.overruns,
+                "overrun_tolerance_s": self.overrun_tolerance_s, "max_lag_s": self.max_lag_s,
+                "kept_up": self.kept_up,
+                "agents": {str(a.id): {"on_time": a.on_time, "late": a.late, "missing": a.missing,
+                                       "latency_p50_s": _json_float(a.latency_p50_s),
+                                       "latency_p99_s": _json_float(a.latency_p99_s),
+                                       "latency_max_s": _json_float(a.latency_max_s)} for a in self.agents}}
+
+
+def _json_float(value: float) -> float | None:
+    return None if value != value else value
+
+
+def latency_percentiles(latencies_ns: Sequence[int]) -> tuple[float, float, float]:
+    """(p50, p99, max) of latencies given in ns, in seconds; NaNs for no sample."""
+    if not latencies_ns:
+        return (float("nan"),) * 3
+    values = np.asarray(latencies_ns, dtype=np.float64) * 1e-9
+    p50, p99 = np.percentile(values, [50.0, 99.0])
+    return float(p50), float(p99), float(values.max())
+
+
+def run_timing(mode: str, period_s: float, wall_ns: int, ledger: CommandLedger,
+               deadlines: Deadlines | None) -> RunTiming:
+    """The figures of a finished run.
+
+    :param mode: lockstep | realtime.
+    :param period_s: the control period h [s].
+    :param wall_ns: wall time from step 0 to the last step [ns].
+    :param ledger: the run's command ledger (its ``closed`` steps are the run's steps).
+    :param deadlines: realtime deadlines; None in lockstep (no overruns, no lag).
+    """
+    steps = ledger.closed
+    wall_s = wall_ns * 1e-9
+    agents = tuple(AgentTiming(i, ledger.on_time[i], ledger.late[i], ledger.missing(i),
+                               *latency_percentiles(ledger.latencies_ns[i])) for i in ledger.agent_ids)
+    return RunTiming(mode, steps, period_s, wall_s, steps * period_s / wall_s if wall_s > 0 else float("nan"),
+                     deadlines.overruns if deadlines else 0,
+                     deadlines.tolerance_ns * 1e-9 if deadlines else 0.0,
+                     deadlines.max_lag_ns * 1e-9 if deadlines else 0.0, agents)
