@@ -12,7 +12,9 @@ Lockstep mode (:class:`LockstepInbox`): inputs are buffered by stamp, step k is 
 soon as the own motion for t_k and, for every neighbour in its ``links_up``, both link
 messages stamped t_k are held (and the leader's GNSS for t_k), and it is answered exactly
 once; a re-sent own motion of an answered stamp gets the cached command again. Realtime mode
-(:class:`LatestInbox`): a sim-time timer at ``control_rate_hz`` steps on the newest samples.
+(:class:`LatestInbox`): each new own motion (the simulator sends it last in every sample) steps
+on the newest samples at once, as a sensor-triggered controller does: a timer of its own would
+add up to a period of latency and drift against the simulator's clock (docs/realtime.md).
 In both, a duplicate is ignored and a stale, out-of-order or non-finite input is rejected,
 counted (FormationStatus.rejected_messages) and never used; the core holds, drops and takes
 back neighbours by their sample stamps (``link_timeout_s``).
@@ -281,7 +283,7 @@ _PARAMETERS: tuple[tuple[str, Parameter.Type, Any, str], ...] = (
     ("gains.omega_min", _T.DOUBLE, _CONFIG_DEFAULTS["omega_min"],
      "linear_law 'paper': |omega| below which Remark 3 is used [rad/s]"),
     ("linear_law", _T.STRING, _CONFIG_DEFAULTS["linear_law"], "'remark3' (default) or 'paper' (Eq. 25)"),
-    ("control_rate_hz", _T.DOUBLE, 100.0, "control rate [Hz]; realtime: the sim-time timer rate"),
+    ("control_rate_hz", _T.DOUBLE, 100.0, "control rate [Hz] (h of the sampled laws)"),
     ("mode", _T.STRING, "lockstep", f"one of {', '.join(topics.MODES)} (design-notes section 3)"),
     ("link_timeout_s", _T.DOUBLE, None, "hold time of a silent neighbour [s]; unset: 3 control periods"),
     ("limits.actuator_min", _T.DOUBLE_ARRAY, None, "lower physical input limits, 2 values or empty (none)"),
@@ -501,8 +503,6 @@ class AgentNode(Node):
         self._status_pub = self.create_publisher(FormationStatus, "status", topics.record_qos(),
                                                  event_callbacks=topics.NO_PUBLISHER_EVENTS)
         qos, quiet = topics.sensor_qos(setup.mode), topics.NO_SUBSCRIPTION_EVENTS
-        self.create_subscription(BodyMotion, topics.motion_topic(agent_id), self._on_own_motion, qos,
-                                 event_callbacks=quiet)
         for j in setup.neighbour_ids:
             self.create_subscription(RelativePose, topics.relative_pose_topic(agent_id, j),
                                      lambda msg, j=j: self._on_relative_pose(j, msg), qos, event_callbacks=quiet)
@@ -510,8 +510,10 @@ class AgentNode(Node):
                                      lambda msg, j=j: self._on_neighbour_motion(j, msg), qos, event_callbacks=quiet)
         if setup.path is not None:
             self.create_subscription(PointStamped, topics.GNSS_TOPIC, self._on_gnss, qos, event_callbacks=quiet)
-        if not lockstep:
-            self.create_timer(1.0 / setup.control_rate_hz, self._on_timer)
+        # Last: an executor that finds several inputs ready takes them in creation order, so a
+        # realtime step triggered by the own motion sees that sample's link messages first.
+        self.create_subscription(BodyMotion, topics.motion_topic(agent_id), self._on_own_motion, qos,
+                                 event_callbacks=quiet)
         self.get_logger().info(
             f"agent {agent_id}: {setup.role} {setup.vehicle.kind}, {setup.mode} at {setup.control_rate_hz:g} Hz, "
             f"neighbours {list(setup.neighbour_ids) or ['path reference']}")
@@ -572,7 +574,10 @@ class AgentNode(Node):
             self._cmd_pub.publish(cached)
             return
         self._inbox.add_own(stamp, body_motion(msg) if msg.id == self._id else None, msg.links_up)
-        self._drain()
+        if isinstance(self._inbox, LockstepInbox):
+            self._drain()
+        elif (inputs := self._inbox.take()) is not None:
+            self._step(inputs)
 
     def _on_relative_pose(self, j: int, msg: RelativePose) -> None:
         valid = msg.observer_id == self._id and msg.target_id == j
@@ -591,11 +596,6 @@ class AgentNode(Node):
         if isinstance(self._inbox, LockstepInbox):
             while (inputs := self._inbox.take()) is not None:
                 self._step(inputs)
-
-    def _on_timer(self) -> None:
-        inputs = self._inbox.take()
-        if inputs is not None:
-            self._step(inputs)
 
     def _step(self, inputs: StepInputs) -> None:
         """Run the core on one step's inputs and publish its answer."""

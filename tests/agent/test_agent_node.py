@@ -185,7 +185,8 @@ def test_leader_waits_for_its_gnss_and_tracks_its_path(ros_context, executor):
     assert approx(status.formation_error, [0.5, -0.2, 0.0])
 
 
-def test_realtime_mode_commands_on_the_timer(ros_context, executor):
+def test_realtime_mode_commands_on_each_own_motion(ros_context, executor):
+    # No /clock at all: a realtime agent is triggered by its own motion, not by a timer.
     _, script = start(ros_context, executor, mode="realtime")
 
     def degraded():
@@ -196,7 +197,6 @@ def test_realtime_mode_commands_on_the_timer(ros_context, executor):
         t = k * 0.01
         # After 5 commands neighbour 5 goes silent.
         script.step(t, BOTH if len(script.cmd_log) < 5 else {1: LINK_1})
-        script.clock(t)
         sent.append(ns(t))
         if degraded():
             break
