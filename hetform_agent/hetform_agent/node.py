@@ -37,8 +37,10 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.task import Future
 
 from . import topics
+from .executors import make_executor, spin_until_done
 from .controller import (
     CONTROLLER_PRESETS, DEFAULT_PRESET, REFERENCE_ID, ControllerConfig, ControllerConfigError, ControlOutput,
     FormationController, Mode, NeighbourSample, OwnMotion, controller_preset, leader_sample,
@@ -705,7 +707,9 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = AgentNode(bootstrap_agent_id(argv))
-        rclpy.spin(node)
+        executor = make_executor()
+        executor.add_node(node)
+        spin_until_done(executor, Future())  # until shutdown (SIGINT/SIGTERM)
     except AgentConfigError as err:
         print(f"hetform_agent: error: {err}", file=sys.stderr)
         return 2

@@ -428,7 +428,7 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
     context = Context()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     rclpy.init(context=context, domain_id=plan.domain_id)
-    executor = make_executor(scenario.timing.mode, context, message_info=plan.bag is not None)
+    executor = make_executor(context, message_info=plan.bag is not None)
     watch = GroundTruthWatch()
     nodes = [_watch_node(context, watch)]
     code = EXIT_OK

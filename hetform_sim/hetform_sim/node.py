@@ -53,7 +53,7 @@ from typing import Any, Callable
 import rclpy
 from geometry_msgs.msg import PointStamped
 from rclpy.clock import Clock, ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -63,6 +63,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from visualization_msgs.msg import MarkerArray
 
 from hetform_agent import topics
+from hetform_agent.executors import make_executor, spin_until_done
 from hetform_msgs.msg import BodyMotion, ControlInput, GroundTruth, RelativePose, RunStats
 
 from .lockstep import AnswerBook, ProgressGate
@@ -551,10 +552,10 @@ def main(args: list[str] | None = None) -> int:
         print(f"hetform_sim: {err}", file=sys.stderr)
         rclpy.try_shutdown()
         return EXIT_BAD_PARAMETERS
-    executor = SingleThreadedExecutor()
+    executor = make_executor()
     executor.add_node(node)
     try:
-        executor.spin_until_future_complete(node.done)
+        spin_until_done(executor, node.done)
         outcome = node.outcome or RunOutcome(EXIT_INTERRUPTED, "interrupted")
     except (KeyboardInterrupt, ExternalShutdownException):
         outcome = RunOutcome(EXIT_INTERRUPTED, "interrupted")
