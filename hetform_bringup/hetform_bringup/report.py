@@ -10,7 +10,10 @@ weights in force) and from the recording itself, never from what the agents beli
 - messages lost: for each per-step topic, the ground-truth steps whose stamp it lacks (link
   topics separately, since link faults drop those on purpose), and gaps in the publishers'
   DDS sequence numbers where a topic had one publisher;
-- the real-time factor: simulated span / wall span of the ground truth as received.
+- the real-time factor: simulated span / wall span of the ground truth as received;
+- timing: the simulator's own account of the run from ``/sim/run_stats`` (achieved RTF,
+  realtime overruns and lag, per agent commands on time / late / missing and their latency),
+  when the bag has it (docs/realtime.md).
 The time spent in each controller mode is the one number taken from the agents' own
 ``/agent_<i>/status``, and is labelled so.
 
@@ -32,11 +35,13 @@ import numpy as np
 import yaml
 from rclpy.serialization import deserialize_message
 
-from hetform_agent.topics import GROUND_TRUTH_TOPIC
+from hetform_agent.topics import GROUND_TRUTH_TOPIC, RUN_STATS_TOPIC
 from hetform_bringup.bag import BagError, BagReader, header_stamp_ns, stamp_first
 from hetform_bringup.interfaces import msg_definition
 from hetform_bringup.recorder import ATTACHMENT_KEY, SCENARIO_ATTACHMENT, WALL_END_KEY, WALL_START_KEY
-from hetform_msgs.msg import FormationStatus, GroundTruth
+from hetform_msgs.msg import FormationStatus, GroundTruth, RunStats
+from hetform_sim.messages import run_timing_of
+from hetform_sim.timekeeping import RunTiming
 
 SETTLING_THRESHOLD_M = 0.1
 LINK_DEBOUNCE_STEPS = 3  # the default link_timeout: shorter drops are packet loss, not a link event
@@ -84,6 +89,8 @@ class RunData:
     scenario_text: str | None
     custom_data: dict[str, str] = field(default_factory=dict)
     name: str = ""
+    timing: RunTiming | None = None
+    """The simulator's /sim/run_stats, if recorded."""
 
     @property
     def followers(self) -> np.ndarray:
@@ -144,12 +151,15 @@ def load_run(bag: str | Path) -> RunData:
         sequences: dict[str, list[int]] = {t: [] for t in reader.topics}
         truths: list[GroundTruth] = []
         statuses: dict[int, list[tuple[int, int]]] = {}
+        timing = None
         for m in reader.messages():
             sequences[m.topic].append(m.sequence)
             if m.topic in stamped:
                 stamps[m.topic].append(header_stamp_ns(m.data))
             if m.topic == GROUND_TRUTH_TOPIC:
                 truths.append(deserialize_message(m.data, GroundTruth))
+            elif m.topic == RUN_STATS_TOPIC:
+                timing = run_timing_of(deserialize_message(m.data, RunStats))
             elif (match := _STATUS.match(m.topic)) is not None:
                 status = deserialize_message(m.data, FormationStatus)
                 statuses.setdefault(int(match.group(1)), []).append((header_stamp_ns(m.data), status.mode))
@@ -189,7 +199,7 @@ def load_run(bag: str | Path) -> RunData:
                    stamps={t: np.array(v, dtype=np.int64) for t, v in stamps.items()},
                    sequences={t: np.array(v, dtype=np.int64) for t, v in sequences.items()},
                    publishers=publishers, counts=counts, scenario_text=text, custom_data=custom,
-                   name=scenario_name(text, name))
+                   name=scenario_name(text, name), timing=timing)
 
 
 # --- metrics: pure functions of arrays --------------------------------------------------------
@@ -364,6 +374,7 @@ def make_report(run: RunData, checkpoints: Sequence[float] | None = None,
             "sequence_gaps": sum(e.get("sequence_gaps") or 0 for e in per_topic.values()),
         },
         "real_time_factor": real_time_factor(t, run.custom_data),
+        "timing": run.timing.as_dict() if run.timing is not None else None,
     }
 
 
@@ -402,6 +413,9 @@ def format_report(report: dict) -> str:
         extra = f", {e['missing_steps']} steps missing" if e.get("missing_steps") else ""
         lines.append(f"  {topic:<56} {e['recorded']:>8}{extra}")
     lines.append(f"real-time factor: {num(report['real_time_factor'], 'x', '.2f')}")
+    lines += ["", "timing (the simulator's /sim/run_stats):"]
+    timing = report["timing"]
+    lines += [f"  {line}" for line in (RunTiming.from_dict(timing).lines() if timing is not None else ["not recorded"])]
     return "\n".join(lines)
 
 

@@ -25,7 +25,8 @@ unanswered steps and gives up on dead agents and participants) -> FINISHING (the
 truth is out; wait for participants to report it) -> DONE (``done`` holds the RunOutcome).
 Realtime (docs/realtime.md): after the same start gate, step k is due at start + k h on the
 steady clock; a wall timer at ``control_rate_hz`` publishes every step that is due (catching up
-after a late tick, within one period of work per tick), with the newest valid command of each
+after a late tick: the missed steps are integrated and recorded but get no sensor messages,
+within one period of work per tick), with the newest valid command of each
 agent held; a step published more than half a period late is an overrun, counted and logged at
 most once per second with its lag. The same topics go out (``links_up`` empty); participants
 gate only the start and the end (a wall clock cannot wait for them).
@@ -256,10 +257,13 @@ class SimulatorNode(Node):
 
     # -- publishing -----------------------------------------------------------------------------
 
-    def _publish_sample(self, final: bool) -> None:
+    def _publish_sample(self, final: bool, sensors: bool = True) -> None:
         """Publish step k: /clock, ground truth, link messages, GNSS, markers, own motions last.
 
-        :param final: after the last step (or a divergence) only /clock and the ground truth go out.
+        :param final: after the last step (or a divergence) only /run_stats, /clock and the
+            ground truth go out.
+        :param sensors: False for a realtime step skipped while catching up: /clock and the
+            ground truth only (the recording keeps every step, no agent gets a stale sample).
         """
         world = self.world
         t = world.t
@@ -267,7 +271,8 @@ class SimulatorNode(Node):
         self._stamp = stamp
         if not final:
             now_ns = time.monotonic_ns()
-            self._ledger.published(self.steps, now_ns)
+            if sensors:
+                self._ledger.published(self.steps, now_ns)
             if self._deadlines is not None:
                 self._record_lag(now_ns)
         else:
@@ -277,7 +282,7 @@ class SimulatorNode(Node):
         truths = world.ground_truth()
         fill_ground_truth(self._truth_msg, truths, stamp)
         self._truth_pub.publish(self._truth_msg)
-        if final:
+        if final or not sensors:
             return
         measurement = world.measure()
         delivered, fresh = self._delivered, self._fresh
@@ -338,8 +343,11 @@ class SimulatorNode(Node):
 
     # -- stepping -------------------------------------------------------------------------------
 
-    def _advance(self) -> None:
-        """Apply this step's commands (guarded), integrate to t_{k+1}, publish the next step."""
+    def _advance(self, sensors: bool = True) -> None:
+        """Apply this step's commands (guarded), integrate to t_{k+1}, publish the next step.
+
+        :param sensors: publish its sensor and link messages (see :meth:`_publish_sample`).
+        """
         commands, self._pending = self._pending, {}
         self._ledger.close()
         try:
@@ -354,7 +362,7 @@ class SimulatorNode(Node):
         for event in rejected:
             self._log_rejection(event)
         final = self.steps >= self.settings.steps
-        self._publish_sample(final)
+        self._publish_sample(final, sensors)
         if final:
             self._finish(RunOutcome(EXIT_OK, "completed"))
         elif self._lockstep:
@@ -413,12 +421,17 @@ class SimulatorNode(Node):
             self._check_finished()
 
     def _on_realtime_tick(self) -> None:
-        """Publish every step that is due; after a late tick catch up, within one period of work."""
+        """Step to the newest due step within one period of work; only that one gets sensor messages.
+
+        Behind by several steps (a late tick), the world integrates the missed ones with the held
+        commands but sends their sensors to nobody: sensing them late would only load the agents
+        with stale work. Each missed step is an overrun, and its command counts as missing.
+        """
         now_ns = time.monotonic_ns()
         budget_end = now_ns + self._deadlines.period_ns
         due = self._deadlines.due(now_ns)
         while self.phase is Phase.RUNNING and self.steps < due:
-            self._advance()
+            self._advance(sensors=self.steps + 1 >= due)
             if time.monotonic_ns() > budget_end:
                 break
 

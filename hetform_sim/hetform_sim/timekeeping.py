@@ -12,6 +12,7 @@ monotonic clock, so everything here is deterministic to test and needs no clock 
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Iterable, Sequence
 
@@ -174,13 +175,24 @@ class RunTiming:
                 "overrun_tolerance_s": self.overrun_tolerance_s, "max_lag_s": self.max_lag_s,
                 "kept_up": self.kept_up,
                 "agents": {str(a.id): {"on_time": a.on_time, "late": a.late, "missing": a.missing,
-                                       "latency_p50_s": _json_float(a.latency_p50_s),
-                                       "latency_p99_s": _json_float(a.latency_p99_s),
-                                       "latency_max_s": _json_float(a.latency_max_s)} for a in self.agents}}
+                                       **{key: _json_float(getattr(a, key)) for key in _LATENCY_KEYS}}
+                           for a in self.agents}}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> RunTiming:
+        """The inverse of :meth:`as_dict` (``kept_up`` is recomputed)."""
+        agents = tuple(AgentTiming(int(i), a["on_time"], a["late"], a["missing"],
+                                   *(math.nan if a[key] is None else a[key] for key in _LATENCY_KEYS))
+                       for i, a in data["agents"].items())
+        return cls(data["mode"], data["steps"], data["control_period_s"], data["wall_s"], data["real_time_factor"],
+                   data["overruns"], data["overrun_tolerance_s"], data["max_lag_s"], agents)
+
+
+_LATENCY_KEYS = ("latency_p50_s", "latency_p99_s", "latency_max_s")
 
 
 def _json_float(value: float) -> float | None:
-    return None if value != value else value
+    return None if math.isnan(value) else value
 
 
 def latency_percentiles(latencies_ns: Sequence[int]) -> tuple[float, float, float]:

@@ -353,6 +353,19 @@ def test_realtime_mode_steps_on_the_wall_clock():
     assert result.wall_s >= 0.35
     motions = result.agents[2].motions
     assert motions and all(list(m.links_up) == [] for m in motions)
+    timing = result.sim.outcome.timing
+    assert timing is result.sim.timing and timing.mode == "realtime" and timing.steps == 20
+    assert timing.control_period_s == 0.02 and timing.overrun_tolerance_s == 0.01
+    # Every step's command is accounted for exactly once, per agent.
+    assert [(a.id, a.on_time + a.late + a.missing) for a in timing.agents] == [(0, 20), (1, 20), (2, 20)]
+    assert all(a.on_time > 0 and a.latency_p50_s > 0 for a in timing.agents)
+
+
+def test_lockstep_timing_has_every_command_on_time():
+    result = run(chain(0.2), recorder=False)
+    timing = result.sim.outcome.timing
+    assert (timing.mode, timing.steps, timing.overruns, timing.max_lag_s, timing.kept_up) == ("lockstep", 20, 0, 0.0, True)
+    assert [(a.id, a.on_time, a.late, a.missing) for a in timing.agents] == [(0, 20, 0, 0), (1, 20, 0, 0), (2, 20, 0, 0)]
 
 
 def test_startup_timeout_names_the_missing_agents():
