@@ -15,6 +15,7 @@ import yaml
 
 from . import __version__
 from .check import check_file
+from .generate import add_generate_arguments
 from .launcher import add_node_arguments, add_run_arguments
 from .plot import add_plot_arguments
 from .replay import add_replay_arguments
@@ -80,7 +81,7 @@ def _add_list(commands: argparse._SubParsersAction) -> None:
 
 COMMANDS: tuple[Callable[[argparse._SubParsersAction], object], ...] = (
     _add_check, _add_list, add_run_arguments, add_node_arguments, add_replay_arguments, add_plot_arguments,
-    add_report_arguments)
+    add_report_arguments, add_generate_arguments)
 """Register functions, one per command, in help order."""
 
 
