@@ -195,6 +195,8 @@ class GroundTruthWatch:
         self.last_wall: float | None = None
         self.timing = None
         """The simulator's RunTiming from /sim/run_stats (None until it arrives)."""
+        self.created = time.monotonic()
+        """Wall time the watch was made, before any node starts: start-up = first step - this."""
 
     def on_run_stats(self, msg) -> None:
         """Subscription callback of /sim/run_stats."""
@@ -499,6 +501,8 @@ def _print_summary(plan: RunPlan, watch: GroundTruthWatch, report, timings: list
         timings.append(watch.timing)
     for line in watch.summary(plan.scenario.timing.duration_s).lines():
         report(line)
+    if watch.first_wall is not None:
+        report(f"start-up: first step {watch.first_wall - watch.created:.2f} s after the launch")
     for line in watch.timing.lines() if watch.timing is not None else ["timing: no /sim/run_stats received"]:
         report(line)
     if plan.bag is not None and (plan.bag / "metadata.yaml").exists():

@@ -1,0 +1,156 @@
+"""How the graph scales: generated formations of N followers (hetform_bringup.generate).
+
+    .venv/bin/python bench/scale.py                  # quick: N = 5, 10 for 5 s simulated
+    .venv/bin/python bench/scale.py --full           # N = 5, 10, 20, 40 for 20 s simulated
+    .venv/bin/python bench/scale.py --sizes 5,20 --duration 10 --plot docs/scale_rtf.png
+
+For each N (mixed kinds on rotating rings, a spanning tree of depth >= 3, 100 Hz, no
+recording) it runs ``hetform run``: lockstep in-process, lockstep process per node and
+realtime process per node, and prints one table: lockstep RTF in both layouts, the realtime
+run's achieved RTF, overruns and worst per-agent p99 command latency (all from the run's
+summary, i.e. /sim/run_stats), the largest resident set size of an agent node process and of
+the simulator process (sampled every 0.2 s from /proc), and the start-up time (launch to first
+step) of the process-per-node run. ``--plot`` draws RTF against N. Every figure depends on the
+machine's other load: the load average is printed with the table.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from hetform_bringup.generate import ring_formation
+
+_RTF = re.compile(r"achieved real-time factor ([0-9.]+)x")
+_OVERRUNS = re.compile(r"^overruns .*?: (\d+) \(([0-9.]+) % of steps\)")
+_STARTUP = re.compile(r"^start-up: first step ([0-9.]+) s")
+_AGENT_ROW = re.compile(r"^\s+(\d+)\s+\d+\s+\d+\s+\d+\s+(\S+)\s+(\S+)\s+(\S+)$")
+
+
+@dataclass
+class RunFigures:
+    """What one ``hetform run`` printed, and the largest RSS per kind of node process [MiB]."""
+
+    rtf: float = float("nan")
+    overruns_pct: float = float("nan")
+    p99_ms: float = float("nan")
+    startup_s: float = float("nan")
+    rss_mib: dict[str, float] = field(default_factory=dict)
+
+
+def _descendants(root: int) -> list[int]:
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                ppid = int(Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(entry))
+    out, todo = [], [root]
+    while todo:
+        pid = todo.pop()
+        out += children.get(pid, [])
+        todo += children.get(pid, [])
+    return out
+
+
+def _sample_rss(root: int, peaks: dict[str, float], stop: threading.Event) -> None:
+    """Largest VmRSS of the simulator and of any agent process below ``root``, until ``stop``."""
+    while not stop.wait(0.2):
+        for pid in _descendants(root):
+            try:
+                cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+                rss_kib = next(int(line.split()[1]) for line in Path(f"/proc/{pid}/status").read_text().splitlines()
+                               if line.startswith("VmRSS:"))
+            except (OSError, StopIteration, ValueError):
+                continue
+            kind = "agent" if b"agent" in cmdline else "sim" if b"sim" in cmdline else None
+            if kind is not None:
+                peaks[kind] = max(peaks.get(kind, 0.0), rss_kib / 1024.0)
+
+
+def hetform_run(scenario: Path, duration: float, domain: int, *, in_process: bool, realtime: bool) -> RunFigures:
+    """One run; its figures parsed from the summary it prints."""
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = [sys.executable, "-m", "hetform_bringup.cli", "run", str(scenario), "--no-record", "--duration",
+                str(duration), "--domain", str(domain), "--run-dir", f"{tmp}/run"]
+        argv += ["--in-process"] if in_process else []
+        argv += ["--realtime"] if realtime else []
+        proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        figures, stop = RunFigures(), threading.Event()
+        sampler = threading.Thread(target=_sample_rss, args=(proc.pid, figures.rss_mib, stop), daemon=True)
+        sampler.start()
+        out, _ = proc.communicate()
+        stop.set()
+        sampler.join()
+    p99s = []
+    for line in out.splitlines():
+        if (m := _RTF.search(line)) is not None:
+            figures.rtf = float(m.group(1))
+        elif (m := _OVERRUNS.match(line)) is not None:
+            figures.overruns_pct = float(m.group(2))
+        elif (m := _STARTUP.match(line)) is not None:
+            figures.startup_s = float(m.group(1))
+        elif (m := _AGENT_ROW.match(line)) is not None:
+            p99s.append(float(m.group(3)))
+    figures.p99_ms = max(p99s, default=float("nan"))
+    if figures.rtf != figures.rtf:
+        raise SystemExit(f"no timing in the summary of {' '.join(argv)}:\n{out}")
+    return figures
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--full", action="store_true", help="N = 5, 10, 20, 40 for 20 s (default: 5, 10 for 5 s)")
+    parser.add_argument("--sizes", help="comma-separated N (overrides --full's)")
+    parser.add_argument("--duration", type=float, help="simulated seconds per run")
+    parser.add_argument("--plot", type=Path, metavar="PNG", help="write RTF vs N here")
+    parser.add_argument("--domain", type=int, default=95)
+    args = parser.parse_args()
+    sizes = [int(n) for n in args.sizes.split(",")] if args.sizes else ([5, 10, 20, 40] if args.full else [5, 10])
+    duration = args.duration or (20.0 if args.full else 5.0)
+    print(f"{os.cpu_count()} cores, load average at start {os.getloadavg()[0]:.2f}; {duration:g} s simulated at 100 Hz,"
+          " no recording")
+    print("| N | lockstep in-process RTF | lockstep process/node RTF | realtime achieved RTF | realtime overruns "
+          "| realtime worst p99 latency | RSS agent / sim process | start-up (process/node) |")
+    print("|---|---|---|---|---|---|---|---|")
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in sizes:
+            path = Path(tmp) / f"rings_{n}.yaml"
+            path.write_text(ring_formation(n, duration_s=duration), encoding="utf-8")
+            inproc = hetform_run(path, duration, args.domain, in_process=True, realtime=False)
+            procs = hetform_run(path, duration, args.domain + 1, in_process=False, realtime=False)
+            real = hetform_run(path, duration, args.domain + 2, in_process=False, realtime=True)
+            rows.append((n, inproc.rtf, procs.rtf, real.rtf))
+            print(f"| {n} | {inproc.rtf:.2f}x | {procs.rtf:.2f}x | {real.rtf:.3f}x | {real.overruns_pct:.1f} % "
+                  f"| {real.p99_ms:.1f} ms | {procs.rss_mib.get('agent', float('nan')):.0f} / "
+                  f"{procs.rss_mib.get('sim', float('nan')):.0f} MiB | {procs.startup_s:.1f} s |", flush=True)
+    print(f"load average at end {os.getloadavg()[0]:.2f}")
+    if args.plot is not None:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        fig, ax = plt.subplots(figsize=(6, 4))
+        ns = [r[0] for r in rows]
+        for column, label in ((1, "lockstep, in-process"), (2, "lockstep, process per node"),
+                              (3, "realtime achieved, process per node")):
+            ax.plot(ns, [r[column] for r in rows], marker="o", label=label)
+        ax.axhline(1.0, color="grey", linestyle=":", linewidth=1)
+        ax.set(xlabel="followers N", ylabel="real-time factor", title="hetform: RTF vs formation size (100 Hz)")
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(args.plot, dpi=100)
+        print(f"plot: {args.plot}")
+
+
+if __name__ == "__main__":
+    main()
