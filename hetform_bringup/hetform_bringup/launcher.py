@@ -25,7 +25,7 @@ import numpy as np
 from .check import load_checked
 from .params import SIMULATOR_NODE, agent_node_name, write_parameter_files
 from .report import SETTLING_THRESHOLD_M, settling_time
-from .scenario import Scenario, ScenarioError, resolve
+from .scenario import Scenario, ScenarioError, load, resolve
 
 RUNS_DIR = Path("runs")
 EXIT_OK, EXIT_ERROR, EXIT_DIVERGED, EXIT_NODE_DIED, EXIT_INTERRUPTED = 0, 1, 3, 4, 130
@@ -602,7 +602,9 @@ def run_node(args: argparse.Namespace) -> int:
     import tempfile
     try:
         path = resolve(args.scenario)
-        scenario = load_checked(path)
+        # With a params file (the launcher's children) the scenario was checked when the file
+        # was written; the node needs only its ids, and the checks were a fifth of its start-up.
+        scenario = load(path) if args.params_file is not None else load_checked(path)
     except ScenarioError as err:
         for line in err.lines():
             print(line, file=sys.stderr)
