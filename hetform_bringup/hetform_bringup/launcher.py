@@ -412,7 +412,11 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, timings: list
 
 
 def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: list | None = None) -> int:
-    """Run the simulator, every agent and the recorder on one executor in this process.
+    """Run the simulator and every agent on one executor in this process, the recorder on its own.
+
+    The graph spins on the EventsExecutor; the recorder needs MessageInfo callbacks, which only
+    the SingleThreadedExecutor offers, so it spins one in a thread of its own (:class:`_RecorderSpin`)
+    instead of pulling the whole graph back onto that slower executor.
 
     :param timings: receives the simulator's RunTiming (from /sim/run_stats) if it came.
     """
@@ -430,15 +434,16 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
     context = Context()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     rclpy.init(context=context, domain_id=plan.domain_id)
-    executor = make_executor(context, message_info=plan.bag is not None)
+    executor = make_executor(context)
     watch = GroundTruthWatch()
     nodes = [_watch_node(context, watch)]
     code = EXIT_OK
     recorder = None
+    recorder_spin = None
     try:
         if plan.bag is not None:
             recorder = RecorderNode(plan.bag, plan.topics, attachments=attachments(plan), context=context)
-            nodes.append(recorder)
+            recorder_spin = _RecorderSpin(recorder, context)
         agents = {i: AgentNode(i, parameter_overrides=agent_parameters(scenario, i), context=context)
                   for i in scenario.node_ids}
         nodes += agents.values()
@@ -465,22 +470,52 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
         if outcome.exit_code != 0:
             code = EXIT_DIVERGED if outcome.exit_code == EXIT_DIVERGED else EXIT_ERROR
             report(f"error: {outcome.message}")
-        if recorder is not None:
-            drain(executor, recorder)
+        if recorder_spin is not None:
+            recorder_spin.stop()
+            drain(recorder_spin.executor, recorder)
     except KeyboardInterrupt:
         code = EXIT_INTERRUPTED
         report("interrupted: stopping every node")
     finally:
         progress.update(watch, force=True)
         progress.close()
+        if recorder_spin is not None:
+            recorder_spin.stop()
+            recorder_spin.executor.remove_node(recorder)
         if recorder is not None:
             recorder.finish()
+            recorder.destroy_node()
         for n in nodes:
             executor.remove_node(n)
             n.destroy_node()
         context.try_shutdown()
     _print_summary(plan, watch, report, timings)
     return code
+
+
+class _RecorderSpin:
+    """The in-process recorder on a SingleThreadedExecutor of its own, spun in a thread until stop()."""
+
+    def __init__(self, recorder, context) -> None:
+        from rclpy.executors import SingleThreadedExecutor
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(recorder)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, name="recorder", daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        from rclpy.executors import ExternalShutdownException
+        try:
+            while not self._stop.is_set():
+                self.executor.spin_once(timeout_sec=0.05)
+        except ExternalShutdownException:
+            pass
+
+    def stop(self) -> None:
+        """Stop spinning (idempotent); the executor is then free for a drain in this thread."""
+        self._stop.set()
+        self._thread.join()
 
 
 def _await_run_stats(executor, watch: GroundTruthWatch) -> None:
