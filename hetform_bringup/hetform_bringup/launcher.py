@@ -25,11 +25,15 @@ import numpy as np
 from .check import load_checked
 from .params import SIMULATOR_NODE, agent_node_name, write_parameter_files
 from .report import SETTLING_THRESHOLD_M, settling_time
-from .scenario import Scenario, ScenarioError, resolve
+from .scenario import Scenario, ScenarioError, load, resolve
 from .timeline import AgentEventRecord, mode_periods, timeline_lines
 
 RUNS_DIR = Path("runs")
 EXIT_OK, EXIT_ERROR, EXIT_DIVERGED, EXIT_NODE_DIED, EXIT_INTERRUPTED = 0, 1, 3, 4, 130
+EXIT_FELL_BEHIND = 5
+"""``--strict-realtime``: the run completed but did not keep real time (docs/realtime.md)."""
+RUN_STATS_WAIT_S = 2.0
+"""Longest the launcher waits for /sim/run_stats after the simulator ended [s]."""
 PROGRESS_PERIOD_S = 0.5
 LAUNCHER_PARTICIPANT = "launcher"
 """The launcher's ground-truth watch is a lockstep participant: its summary misses no step."""
@@ -193,6 +197,15 @@ class GroundTruthWatch:
         self._rms: list[float] = []
         self.first_wall: float | None = None
         self.last_wall: float | None = None
+        self.timing = None
+        """The simulator's RunTiming from /sim/run_stats (None until it arrives)."""
+        self.created = time.monotonic()
+        """Wall time the watch was made, before any node starts: start-up = first step - this."""
+
+    def on_run_stats(self, msg) -> None:
+        """Subscription callback of /sim/run_stats."""
+        from hetform_sim.messages import run_timing_of
+        self.timing = run_timing_of(msg)
 
     def on_ground_truth(self, msg) -> None:
         """Subscription callback."""
@@ -292,8 +305,8 @@ def _watch_node(context, watch: GroundTruthWatch, agent_ids: Sequence[int] = ())
 
     from builtin_interfaces.msg import Time
     from hetform_agent.topics import (GROUND_TRUTH_TOPIC, NO_PUBLISHER_EVENTS, NO_SUBSCRIPTION_EVENTS,
-                                      progress_topic, record_qos)
-    from hetform_msgs.msg import GroundTruth
+                                      RUN_STATS_TOPIC, progress_topic, record_qos, run_stats_qos)
+    from hetform_msgs.msg import GroundTruth, RunStats
     from rosgraph_msgs.msg import Clock as ClockMsg
 
     node = Node(LAUNCHER_PARTICIPANT, namespace="/hetform", context=context)
@@ -302,6 +315,8 @@ def _watch_node(context, watch: GroundTruthWatch, agent_ids: Sequence[int] = ())
     watch.report_progress = lambda stamp: progress.publish(ClockMsg(clock=stamp))
     subscription = node.create_subscription(GroundTruth, GROUND_TRUTH_TOPIC, watch.on_ground_truth, record_qos(),
                                             event_callbacks=NO_SUBSCRIPTION_EVENTS)
+    node.create_subscription(RunStats, RUN_STATS_TOPIC, watch.on_run_stats, run_stats_qos(),
+                             event_callbacks=NO_SUBSCRIPTION_EVENTS)
 
     def announce() -> None:
         # Ready once the ground truth is matched: the simulator starts only after this.
@@ -359,11 +374,12 @@ class _Interrupted(Exception):
     pass
 
 
-def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None) -> int:
+def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, timings: list | None = None) -> int:
     """Run every node as its own process until the simulator ends; returns the exit code.
 
     ``wrap(name, argv)``, if given, turns a node's command line into the one to start (the
     emulated hosts of ``--hosts`` run each node in its host's namespace).
+    :param timings: receives the simulator's RunTiming (from /sim/run_stats) if it came.
     """
     import rclpy
     from rclpy.context import Context
@@ -419,6 +435,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None) ->
                     report(f"error: {child.name} died ({kill_signal_name(exit_code)}) at t = {t}: "
                            f"{child.last_log_line() or 'no output'}; the others continue")
                     code = EXIT_NODE_DIED
+        _await_run_stats(executor, watch)
         sim_code = sim.poll()
         if sim_code < 0:
             latest = watch.latest
@@ -443,7 +460,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None) ->
         context.try_shutdown()
         for s, handler in previous.items():
             signal.signal(s, handler)
-    _print_summary(plan, watch, report)
+    _print_summary(plan, watch, report, timings)
     left = group.alive_pids()
     if left:
         report(f"error: processes still running after the stop: {left}")
@@ -454,8 +471,15 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None) ->
 # -- every node in this process ---------------------------------------------------------------
 
 
-def run_in_process(plan: RunPlan, progress: Progress, report=print) -> int:
-    """Run the simulator, every agent and the recorder on one executor in this process."""
+def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: list | None = None) -> int:
+    """Run the simulator and every agent on one executor in this process, the recorder on its own.
+
+    The graph spins on the EventsExecutor; the recorder needs MessageInfo callbacks, which only
+    the SingleThreadedExecutor offers, so it spins one in a thread of its own (:class:`_RecorderSpin`)
+    instead of pulling the whole graph back onto that slower executor.
+
+    :param timings: receives the simulator's RunTiming (from /sim/run_stats) if it came.
+    """
     import rclpy
     from rclpy.context import Context
 
@@ -470,15 +494,16 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print) -> int:
     context = Context()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     rclpy.init(context=context, domain_id=plan.domain_id)
-    executor = make_executor(scenario.timing.mode, context, message_info=plan.bag is not None)
+    executor = make_executor(context)
     watch = GroundTruthWatch()
     nodes = [_watch_node(context, watch, scenario.node_ids)]
     code = EXIT_OK
     recorder = None
+    recorder_spin = None
     try:
         if plan.bag is not None:
             recorder = RecorderNode(plan.bag, plan.topics, attachments=attachments(plan), context=context)
-            nodes.append(recorder)
+            recorder_spin = _RecorderSpin(recorder, context)
         agents = {i: AgentNode(i, parameter_overrides=agent_parameters(scenario, i), context=context)
                   for i in scenario.node_ids}
         nodes += agents.values()
@@ -501,26 +526,64 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print) -> int:
                     watch.announce_exit(agent, "stopped by the scenario (stop_agent)")
                     report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault stop_agent)")
                     del stops[agent]
+        _await_run_stats(executor, watch)
         outcome = sim.done.result()
         if outcome.exit_code != 0:
             code = EXIT_DIVERGED if outcome.exit_code == EXIT_DIVERGED else EXIT_ERROR
             report(f"error: {outcome.message}")
-        if recorder is not None:
-            drain(executor, recorder)
+        if recorder_spin is not None:
+            recorder_spin.stop()
+            drain(recorder_spin.executor, recorder)
     except KeyboardInterrupt:
         code = EXIT_INTERRUPTED
         report("interrupted: stopping every node")
     finally:
         progress.update(watch, force=True)
         progress.close()
+        if recorder_spin is not None:
+            recorder_spin.stop()
+            recorder_spin.executor.remove_node(recorder)
         if recorder is not None:
             recorder.finish()
+            recorder.destroy_node()
         for n in nodes:
             executor.remove_node(n)
             n.destroy_node()
         context.try_shutdown()
-    _print_summary(plan, watch, report)
+    _print_summary(plan, watch, report, timings)
     return code
+
+
+class _RecorderSpin:
+    """The in-process recorder on a SingleThreadedExecutor of its own, spun in a thread until stop()."""
+
+    def __init__(self, recorder, context) -> None:
+        from rclpy.executors import SingleThreadedExecutor
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(recorder)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, name="recorder", daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        from rclpy.executors import ExternalShutdownException
+        try:
+            while not self._stop.is_set():
+                self.executor.spin_once(timeout_sec=0.05)
+        except ExternalShutdownException:
+            pass
+
+    def stop(self) -> None:
+        """Stop spinning (idempotent); the executor is then free for a drain in this thread."""
+        self._stop.set()
+        self._thread.join()
+
+
+def _await_run_stats(executor, watch: GroundTruthWatch) -> None:
+    """Spin until /sim/run_stats is in (it goes out just before the final ground truth), bounded."""
+    deadline = time.monotonic() + RUN_STATS_WAIT_S
+    while watch.timing is None and watch.latest is not None and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
 
 
 def _as_parameters(values: dict) -> list:
@@ -528,13 +591,20 @@ def _as_parameters(values: dict) -> list:
     return [Parameter(name, value=value) for name, value in values.items()]
 
 
-def _print_summary(plan: RunPlan, watch: GroundTruthWatch, report) -> None:
+def _print_summary(plan: RunPlan, watch: GroundTruthWatch, report, timings: list | None = None) -> None:
+    """Print the run's summary; the simulator's RunTiming, if it came, is appended to ``timings``."""
+    if timings is not None and watch.timing is not None:
+        timings.append(watch.timing)
     for line in watch.summary(plan.scenario.timing.duration_s).lines():
         report(line)
     timeline = watch.timeline(plan.scenario.timing.period_s)
     report("faults: " + ("none" if not timeline else f"{len(timeline)} entries (docs/faults.md)"))
     for line in timeline:
         report(f"  {line}")
+    if watch.first_wall is not None:
+        report(f"start-up: first step {watch.first_wall - watch.created:.2f} s after the launch")
+    for line in watch.timing.lines() if watch.timing is not None else ["timing: no /sim/run_stats received"]:
+        report(line)
     if plan.bag is not None and (plan.bag / "metadata.yaml").exists():
         import yaml
         info = yaml.safe_load((plan.bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
@@ -556,6 +626,8 @@ def add_run_arguments(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("scenario", help="a scenario file or a shipped scenario name")
     parser.add_argument("--in-process", action="store_true", help="every node in this process")
     parser.add_argument("--realtime", action="store_true", help="wall-clock stepping instead of lockstep")
+    parser.add_argument("--strict-realtime", action="store_true",
+                        help=f"--realtime, and exit {EXIT_FELL_BEHIND} if the run did not keep real time")
     parser.add_argument("--duration", type=float, metavar="S", help="simulated seconds (overrides the scenario)")
     parser.add_argument("--record", type=Path, metavar="BAG", help="record into this bag folder")
     parser.add_argument("--no-record", action="store_true", help="do not record (overrides the scenario)")
@@ -589,7 +661,8 @@ def run_run(args: argparse.Namespace) -> int:
     try:
         plan = plan_run(args.scenario, run_dir=args.run_dir, bag=args.record,
                         record=False if args.no_record else None, topics=args.topics, duration_s=args.duration,
-                        realtime=args.realtime, domain_id=args.domain, controller_preset=args.controller_preset)
+                        realtime=args.realtime or args.strict_realtime, domain_id=args.domain,
+                        controller_preset=args.controller_preset)
     except ScenarioError as err:
         for line in err.lines():
             print(line, file=sys.stderr)
@@ -608,11 +681,17 @@ def run_run(args: argparse.Namespace) -> int:
     def report(line: str) -> None:
         print(line, flush=True)
 
+    timings: list = []
     if args.hosts is not None:
-        code = _run_on_hosts(plan, progress, args.hosts, args.discovery or "multicast", report)
+        code = _run_on_hosts(plan, progress, args.hosts, args.discovery or "multicast", report, timings)
     else:
         runner = run_in_process if args.in_process else run_processes
-        code = runner(plan, progress, report=report)
+        code = runner(plan, progress, report=report, timings=timings)
+    if args.strict_realtime and code == EXIT_OK and not (timings and timings[0].kept_up):
+        print("error: --strict-realtime: the run did not keep real time" if timings else
+              "error: --strict-realtime: no /sim/run_stats received, cannot tell whether it kept real time",
+              file=sys.stderr)
+        code = EXIT_FELL_BEHIND
     if args.plots and plan.bag is not None and code in (EXIT_OK, EXIT_NODE_DIED):
         from .plot import plot_run
         from .report import load_run
@@ -621,7 +700,8 @@ def run_run(args: argparse.Namespace) -> int:
     return code
 
 
-def _run_on_hosts(plan: RunPlan, progress: Progress, n_hosts: int, discovery: str, report) -> int:
+def _run_on_hosts(plan: RunPlan, progress: Progress, n_hosts: int, discovery: str, report,
+                  timings: list | None = None) -> int:
     """``run_processes`` over emulated hosts (:mod:`hetform_bringup.hosts`), the launcher's watch on host A."""
     from . import hosts
 
@@ -637,7 +717,7 @@ def _run_on_hosts(plan: RunPlan, progress: Progress, n_hosts: int, discovery: st
             for line in host_plan.describe():
                 report(line)
             with hosts.entered(host_plan, host_plan.host_of(LAUNCHER_PARTICIPANT)):
-                code = run_processes(plan, progress, report, wrap=host_plan.wrap)
+                code = run_processes(plan, progress, report, wrap=host_plan.wrap, timings=timings)
             for line in hosts.traffic_lines(host_plan):
                 report(line)
         return code
@@ -672,7 +752,9 @@ def run_node(args: argparse.Namespace) -> int:
     import tempfile
     try:
         path = resolve(args.scenario)
-        scenario = load_checked(path)
+        # With a params file (the launcher's children) the scenario was checked when the file
+        # was written; the node needs only its ids, and the checks were a fifth of its start-up.
+        scenario = load(path) if args.params_file is not None else load_checked(path)
     except ScenarioError as err:
         for line in err.lines():
             print(line, file=sys.stderr)

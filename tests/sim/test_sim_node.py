@@ -297,14 +297,15 @@ def _graph(context, params):
 
 def test_publishes_exactly_the_topics_of_the_graph(ros_context):
     # Liveness: the simulator reports deaths and watchdog changes and hears the launcher's process exits.
-    common = {topics.CLOCK_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.MARKERS_TOPIC, topics.AGENT_EVENTS_TOPIC}
+    common = {topics.CLOCK_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.MARKERS_TOPIC, topics.AGENT_EVENTS_TOPIC,
+              topics.RUN_STATS_TOPIC}
     published, subscribed = _graph(ros_context, virtual_leader())
     assert published == common | {topics.motion_topic(1), topics.relative_pose_topic(1, 0),
                                   topics.neighbour_motion_topic(1, 0)}
     assert subscribed == {topics.cmd_topic(1), topics.NODE_EXITS_TOPIC}
     published, subscribed = _graph(ros_context, {**chain(), "participants": ["recorder"], "markers_rate_hz": 0.0})
-    assert published == {topics.CLOCK_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.GNSS_TOPIC,
-                         topics.AGENT_EVENTS_TOPIC} | {topics.motion_topic(i) for i in range(3)} | {
+    assert published == {topics.CLOCK_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.GNSS_TOPIC, topics.AGENT_EVENTS_TOPIC,
+                         topics.RUN_STATS_TOPIC} | {topics.motion_topic(i) for i in range(3)} | {
         f(i, j) for j, i in ((0, 1), (1, 2)) for f in (topics.relative_pose_topic, topics.neighbour_motion_topic)}
     assert subscribed == {topics.cmd_topic(i) for i in range(3)} | {topics.progress_topic("recorder"),
                                                                      topics.NODE_EXITS_TOPIC}
@@ -366,6 +367,19 @@ def test_realtime_mode_steps_on_the_wall_clock():
     assert result.wall_s >= 0.35
     motions = result.agents[2].motions
     assert motions and all(list(m.links_up) == [] for m in motions)
+    timing = result.sim.outcome.timing
+    assert timing is result.sim.timing and timing.mode == "realtime" and timing.steps == 20
+    assert timing.control_period_s == 0.02 and timing.overrun_tolerance_s == 0.01
+    # Every step's command is accounted for exactly once, per agent.
+    assert [(a.id, a.on_time + a.late + a.missing) for a in timing.agents] == [(0, 20), (1, 20), (2, 20)]
+    assert all(a.on_time > 0 and a.latency_p50_s > 0 for a in timing.agents)
+
+
+def test_lockstep_timing_has_every_command_on_time():
+    result = run(chain(0.2), recorder=False)
+    timing = result.sim.outcome.timing
+    assert (timing.mode, timing.steps, timing.overruns, timing.max_lag_s, timing.kept_up) == ("lockstep", 20, 0, 0.0, True)
+    assert [(a.id, a.on_time, a.late, a.missing) for a in timing.agents] == [(0, 20, 0, 0), (1, 20, 0, 0), (2, 20, 0, 0)]
 
 
 def test_realtime_an_agent_without_fresh_commands_is_silenced_and_rejoins():
