@@ -3,7 +3,7 @@
 A vessel follows a virtual leader on a circle (offset (-2, 0)) under the paper's disturbances,
 with the default 'remark3' law, for phi = 0.01, 0.05 and 0.1; it prints the RMS of the true
 |e| (Eq. (5)) over the settled window, h k / phi (the sampled tanh layer is unstable at the
-origin above 2, design-notes section 5), the chatter of the command (RMS of the step-to-step
+origin above 2, docs/design.md#boundary-layer), the chatter of the command (RMS of the step-to-step
 change of tau1 and tau2 over the window) and the wall time per controller step.
 
     PYTHONPATH=hetform_agent:hetform_sim .venv/bin/python bench/phi_sweep.py [--radius 4 --rate 0.5]

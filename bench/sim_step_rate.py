@@ -2,7 +2,7 @@
 
 The simulator node and 11 scripted stand-in agents (tests/sim/standin.py: they answer each
 step with a fixed command and decode nothing but the stamp) share one process and one
-SingleThreadedExecutor, on Example 1's graph (design-notes section 6) with the paper's
+SingleThreadedExecutor, on Example 1's graph (docs/design.md#example1) with the paper's
 disturbances, rotating offsets and 100 Hz control. It prints the lockstep steps per wall
 second, and for comparison the same world stepped without ROS (measure + ground truth + step).
 With ``--separate`` it also runs the simulator as its own process (``python -m hetform_sim.node``,
@@ -46,7 +46,7 @@ COMMANDS = {"eq29": (1.0, 0.0), "eq30": (1.0, 0.0), "eq31": (0.02, 0.02)}
 
 
 def pattern() -> dict[int, tuple[float, float]]:
-    """Example 1's pentagram P_i relative to the leader at t = 0 (design-notes section 6)."""
+    """Example 1's pentagram P_i relative to the leader at t = 0 (docs/design.md#example1)."""
     inner = {k: (3.0 * math.cos(math.radians(90 + 72 * (k - 1))), 3.0 * math.sin(math.radians(90 + 72 * (k - 1))))
              for k in range(1, 6)}
     outer_after = {7: 1, 8: 2, 9: 3, 10: 4, 6: 5}

@@ -1,6 +1,6 @@
 """Low-pass on the neighbours' broadcast accelerations before the fusion of Eq. (6).
 
-Design-notes section 7: a vessel's feasible heading is algebraic in pbar'' (ODE (7) with
+docs/design.md#noise: a vessel's feasible heading is algebraic in pbar'' (ODE (7) with
 a_y = 0), i.e. in its neighbours' accelerations, and its omegabar' is a numerical derivative of
 that; a robot's omegabar = vbar_y / d is algebraic in pbar'. Sensor noise, and the real jitter of
 a neighbour that acts on its own noisy sensing, therefore reach tau2 of Eq. (13) amplified by 1/h

@@ -7,7 +7,7 @@ u2, Eq. (21), and tau2, Eq. (13) -> Psi, Eq. (15) (with the nominal vdot_y = f_y
 s, Eq. (22), and u1 (Remark 3, or Eq. (25) with the Remark 3 branch when |omega| < omega_min)
 -> tau1, Eq. (12) -> physical inputs -> optional actuator limits.
 
-Sampling options (design-notes section 7; :func:`controller_preset` names three sets):
+Sampling options (docs/design.md#sampling-safe; :func:`controller_preset` names three sets):
 ``switching`` ``tanh`` (the paper's tanh(./phi)) or ``implicit`` (projected, deadbeat inside
 the layer, or with a horizon of ``implicit_periods`` periods; in u2 and the Remark 3 u1, law
 (25) keeps tanh(s/phi)); ``disturbance_estimate``
@@ -29,7 +29,7 @@ error, z and s are unknown there and reported as NaN; the feasible heading resta
 first step, when a neighbour returns.
 
 The leader runs the same controller with one neighbour, id 0, weight 1 and zero offset, whose
-sample :func:`leader_sample` builds from its reference path (design-notes section 1).
+sample :func:`leader_sample` builds from its reference path (docs/design.md#graph).
 """
 from __future__ import annotations
 
@@ -105,14 +105,14 @@ class ControllerConfig:
     neighbours: j -> (w_ij > 0, d_ij); weights are renormalised over the neighbours in use.
     lambda_: lambda1 = lambda2 = lambda3 < 0 of Eq. (8). k1, k2, c: gains of Eqs. (21), (22),
     (25) / Remark 3. phi: width of the tanh boundary layer replacing sign().
-    linear_law: 'remark3' (u1 = -k1 sat(z1) at all times, the default, design-notes section 5)
+    linear_law: 'remark3' (u1 = -k1 sat(z1) at all times, the default, docs/design.md#law-25)
     or 'paper' (Eq. (25), with the Remark 3 branch when |omega| < omega_min [rad/s]).
     control_period_s: nominal period; the filtered derivatives use derivative_tau_s
     (default: one period). link_timeout_s: hold time of a silent neighbour.
     actuator_min/max: physical input limits (Vehicle.actuator_names order), None = none.
     max_substep_s: RK4 substep of the heading ODE. vbar_x_floor_mps, omegabar_max_rad_s:
     guards of the first-order heading ODE.
-    Sampling options (module docstring, design-notes section 7): switching ('tanh' | 'implicit';
+    Sampling options (module docstring, docs/design.md#sampling-safe): switching ('tanh' | 'implicit';
     phi is unused by 'implicit', whose layer is k h), disturbance_estimate (bool),
     estimate_lowpass_s [s] (>= 0, 0 = none), heading_corrector (bool), accel_lowpass_s [s]
     (>= 0, 0 = none), implicit_periods (>= 1, the implicit term's horizon in control periods,
@@ -367,7 +367,7 @@ def controller_preset(name: str) -> dict[str, object]:
 
     ``paper``: the paper's form, tanh(./phi) with no estimate and no corrector (phi is a gain:
     its rate-aware default is the scenario's, 0.05 at 100 Hz). ``precise``: deadbeat implicit
-    switching, one-step disturbance estimate and heading corrector (design-notes section 7),
+    switching, one-step disturbance estimate and heading corrector (docs/design.md#sampling-safe),
     which lower the sampled floor about tenfold with exact sensors. ``robust``: ``precise`` for
     noisy sensors: the neighbours' accelerations low-passed (0.1 s), the estimate low-passed
     (0.1 s) and the implicit horizon 4 periods, which keeps centimetres under the ``realistic``

@@ -1,6 +1,6 @@
 """One-step disturbance estimate for a channel z' = a + u + d of the error dynamics (14).
 
-Design-notes section 7.3. Between two samples the channel moved by z_k - z_{k-1}; the drift a and
+See docs/design.md#disturbance-estimate. Between two samples the channel moved by z_k - z_{k-1}; the drift a and
 the input u account for h (a_{k-1} + u_{k-1}); the rest is the disturbance averaged over the
 period (with everything else the model misses: the zero-order hold of the feedback
 transformation, the feasible trajectory's sampling error). So
@@ -26,7 +26,7 @@ class EstimateParameterError(ValueError):
 
 
 class DisturbanceEstimate:
-    """dhat of one channel (z1 with u1, or z3 with u2), design-notes section 7.3.
+    """dhat of one channel (z1 with u1, or z3 with u2), docs/design.md#disturbance-estimate.
 
     Use per sample: :meth:`update` with the new z (after :meth:`hold` if the links changed),
     then :meth:`applied` with the drift and the input that really went out.

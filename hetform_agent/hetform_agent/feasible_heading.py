@@ -8,7 +8,7 @@ omegabar = thetabar', the body components change as
 
 and (7) asks that this motion obey the vehicle's sway equation:
 vbar_y' = f_y(vbar, omegabar, thetabar) + (a_y/a_omega) [omegabar' - f_omega(vbar, omegabar, thetabar)].
-Three cases (design-notes section 5):
+Three cases (docs/design.md#heading-ode):
 
 - a_y = 0 (diagonal vessel, Remark 2): first order. f_y is affine in omega, so
   a_y_b - omegabar vbar_x = f_y(omegabar) is solved for omegabar; singular at vbar_x = 0, so
@@ -23,7 +23,7 @@ of at most ``max_substep_s``. By default pbar'' is held at its value from the st
 (zero-order hold) and pbar' advanced consistently from it (pbar'(t) = pbar'_k-1 + (t - t_k-1)
 pbar''_k-1). The vessel's ODE is stiff (d omegabar / d thetabar about -23 1/s for Eq. (29)), so
 that hold leaves an O(h) bias in omegabar (about 4 mrad of heading at 100 Hz). The heading
-corrector (design-notes section 7.1, ``corrector=True``) interpolates pbar'' linearly between
+corrector (docs/design.md#heading-corrector, ``corrector=True``) interpolates pbar'' linearly between
 the two samples instead, pbar'(t) integrated from it, which makes the error O(h^2); it falls back
 to the hold on the first period after :meth:`FeasibleHeading.initialise` and when the caller
 says the inputs jumped (a link change). At the new sample the algebraic quantities (omegabar
@@ -174,7 +174,7 @@ class FeasibleHeading:
 
     omegabar' is exact from the ODE for the second-order kinds and for the robot
     (omegabar' = vbar_y'/d); for the first-order vessel omegabar is algebraic in pbar'' so its
-    derivative needs the jerk: it is a filtered numerical derivative (design-notes section 5),
+    derivative needs the jerk: it is a filtered numerical derivative (docs/design.md#filtered-derivatives),
     which :meth:`reset_derivative` re-seats on a link change.
 
     ``order`` is 1 (thetabar is the state) or 2 (thetabar and omegabar); ``state`` the
@@ -189,7 +189,7 @@ class FeasibleHeading:
         :param derivative_tau_s: time constant of the omegabar' filter (first-order vessel) [s].
         :param vbar_x_floor: smallest |vbar_x| in the first-order divisor [m/s].
         :param omegabar_max: bound on |omegabar| [rad/s].
-        :param corrector: interpolate pbar'' linearly over each period (design-notes section 7.1)
+        :param corrector: interpolate pbar'' linearly over each period (docs/design.md#heading-corrector)
             instead of holding it.
         """
         if not max_substep_s > 0.0:

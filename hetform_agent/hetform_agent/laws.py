@@ -1,9 +1,9 @@
 """The sliding-mode laws of Sec. 4: sat, u2 Eq. (21), s Eq. (22), u1 Eq. (25) and Remark 3.
 
 The discontinuous sign() of the paper is replaced by sat(x) = tanh(x/phi) (Sec. 6 uses
-phi = 0.01 at 1 kHz; design-notes section 5: at a control period h the layer is discretely
+phi = 0.01 at 1 kHz; docs/design.md#boundary-layer: at a control period h the layer is discretely
 unstable once h k / phi > 2, so phi is a parameter), or in u2 and the Remark 3 u1 by the
-implicit projected term of :mod:`hetform_agent.switching` (design-notes section 7.2). Each input
+implicit projected term of :mod:`hetform_agent.switching` (docs/design.md#implicit-switching). Each input
 can subtract a disturbance estimate dhat (:mod:`hetform_agent.disturbance_estimate`).
 """
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Neighbour fusion, Eq. (6), and the link bookkeeping around it (design-notes section 3).
+"""Neighbour fusion, Eq. (6), and the link bookkeeping around it (docs/design.md#lost-links).
 
 Agent i never knows a world position. From its ranging of neighbour j (j's pose in i's body
 frame), j's broadcast body motion and the offsets d_ij(t) it forms, in the world frame,

@@ -1,4 +1,4 @@
-"""The agent node: one formation controller per vehicle (design-notes sections 1-3).
+"""The agent node: one formation controller per vehicle (docs/design.md sections 1-3).
 
 Node ``controller`` in namespace ``/agent_<id>``. It subscribes to its own ``motion`` and, per
 neighbour j, only ``neighbors/agent_<j>/relative_pose`` and ``neighbors/agent_<j>/motion``
@@ -63,9 +63,9 @@ _HALVES_KEPT = 8
 _MISSING = object()
 """Realtime: the half of a pair that has not arrived (None is one that arrived non-finite)."""
 _LINK_TIMEOUT_PERIODS = 3.0
-"""Default link_timeout_s in control periods (design-notes section 3)."""
+"""Default link_timeout_s in control periods (docs/design.md#lost-links)."""
 _PHI_PERIODS, _PHI_MIN = 5.0, 0.01
-"""Default phi = max(0.01, 5 h): 0.05 at 100 Hz, 0.10 at 50 Hz, the paper's 0.01 at 1 kHz (design-notes 5)."""
+"""Default phi = max(0.01, 5 h): 0.05 at 100 Hz, the paper's 0.01 at 1 kHz (docs/design.md#boundary-layer)."""
 
 
 class AgentConfigError(ValueError):
@@ -123,7 +123,7 @@ def _put(buffer: dict[int, Any], stamp: int, value: Any) -> None:
 
 
 class LockstepInbox(_Streams):
-    """Inputs buffered by stamp; a step is released once complete (design-notes section 3).
+    """Inputs buffered by stamp; a step is released once complete (docs/design.md#lockstep).
 
     Step t_k is complete when the own motion stamped t_k is held, the leader's GNSS stamped t_k
     too, and for every neighbour j in its ``links_up`` both of j's link messages stamped t_k,
@@ -282,7 +282,7 @@ _PARAMETERS: tuple[tuple[str, Parameter.Type, Any, str], ...] = (
      "linear_law 'paper': |omega| below which Remark 3 is used [rad/s]"),
     ("linear_law", _T.STRING, _CONFIG_DEFAULTS["linear_law"], "'remark3' (default) or 'paper' (Eq. 25)"),
     ("control_rate_hz", _T.DOUBLE, 100.0, "control rate [Hz]; realtime: the sim-time timer rate"),
-    ("mode", _T.STRING, "lockstep", f"one of {', '.join(topics.MODES)} (design-notes section 3)"),
+    ("mode", _T.STRING, "lockstep", f"one of {', '.join(topics.MODES)} (docs/design.md#time)"),
     ("link_timeout_s", _T.DOUBLE, None, "hold time of a silent neighbour [s]; unset: 3 control periods"),
     ("limits.actuator_min", _T.DOUBLE_ARRAY, None, "lower physical input limits, 2 values or empty (none)"),
     ("limits.actuator_max", _T.DOUBLE_ARRAY, None, "upper physical input limits, 2 values or empty (none)"),

@@ -76,7 +76,7 @@ def _parse_axis(axis: str, text: str) -> Expression:
 def rotating_offset_texts(p_i: Vec2, p_j: Vec2, rate: float, phase: float = 0.0) -> tuple[str, str]:
     """Texts of d_ij(t) = R(rate t + phase)(P_i - P_j) for a pattern rotating rigidly, Eq. (5).
 
-    Design-notes section 6 (pentagram): D_i(t) = R(0.5 t) P_i and d_ij = D_i - D_j, which is
+    docs/design.md#example1 (pentagram): D_i(t) = R(0.5 t) P_i and d_ij = D_i - D_j, which is
     R(0.5 t)(P_i - P_j) since R is linear; for the leader j = 0 at the centre, P_0 = (0, 0).
     The texts are written in polar form r cos(rate t + phi), r sin(rate t + phi).
 

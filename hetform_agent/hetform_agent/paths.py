@@ -3,7 +3,7 @@
 The leader's motion (x_0, y_0) enters every follower through Eq. (6). A virtual leader moves
 exactly along a path and broadcasts :func:`reference_motion` as its BodyMotion; a vehicle
 leader runs the follower law with one virtual neighbour built by :func:`reference_sample`
-from its GNSS position (design-notes section 1). Paths give position, velocity, acceleration
+from its GNSS position (docs/design.md#graph). Paths give position, velocity, acceleration
 and jerk analytically: the heading of the reference point is along its velocity, so its yaw
 rate needs the acceleration and its yaw acceleration needs the jerk.
 """
@@ -289,7 +289,7 @@ class ReferenceMotion:
     """A point moving along a path with its heading along the velocity, as a BodyMotion.
 
     Body-frame components: v_x is the speed, v_y = 0, omega the path's turn rate; dv_x, dv_y,
-    domega their time derivatives (design-notes section 2).
+    domega their time derivatives (docs/design.md#interfaces).
     """
 
     x: float
@@ -361,7 +361,7 @@ def reference_sample(path: Path, t: float, own_heading: float, own_xy: Sequence[
     """Relative pose of the reference point seen from the leader, plus its motion.
 
     dx, dy = R(own_heading)^T (p_ref - p_own), with p_own from GNSS and the heading from the
-    leader's own motion sensing (design-notes section 1).
+    leader's own motion sensing (docs/design.md#graph).
 
     :param path: the reference path.
     :param t: time [s].

@@ -2,8 +2,8 @@
 
 The paper replaces sign() by tanh(./phi) (Sec. 6, :func:`hetform_agent.laws.sat`). Sampled at
 period h that layer is discretely unstable once h k / phi > 2, and a stable phi leaves a floor of
-about phi Delta / k (design-notes section 5). The implicit (projected) term of design-notes
-section 7 is the sampled form of k sign(z) for a channel z' = a + u + d (a the known drift):
+about phi Delta / k (docs/design.md#boundary-layer). The implicit (projected) term
+(docs/design.md#implicit-switching) is the sampled form of k sign(z) for a channel z' = a + u + d (a the known drift):
 with the predicted value zp = z + h a,
 
     u = -dhat - k proj(zp / (k h)),   proj(x) = max(-1, min(1, x)),
@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 
 SWITCHING_KINDS = ("tanh", "implicit")
-"""``tanh``: the paper's tanh(./phi); ``implicit``: the projected term of design-notes section 7."""
+"""``tanh``: the paper's tanh(./phi); ``implicit``: the projected term of docs/design.md#implicit-switching."""
 
 
 class SwitchingError(ValueError):
@@ -27,7 +27,7 @@ class SwitchingError(ValueError):
 
 
 def proj(x: float) -> float:
-    """Projection onto [-1, 1], the set-valued sign() made single-valued (design-notes section 7).
+    """Projection onto [-1, 1], the set-valued sign() made single-valued (docs/design.md#implicit-switching).
 
     :param x: any number.
     :returns: max(-1, min(1, x)).
@@ -49,7 +49,7 @@ def predicted(z: float, drift: float, h: float) -> float:
 
 
 def implicit_switch(zp: float, k: float, horizon_s: float) -> float:
-    """The implicit switching term k proj(zp / (k T)) that replaces k sign(z) (design-notes section 7).
+    """The implicit switching term k proj(zp / (k T)) that replaces k sign(z) (docs/design.md#implicit-switching).
 
     :param zp: the predicted value of the channel (:func:`predicted`).
     :param k: switching gain, > the disturbance bound (k1 or k2 of Eqs. (21), (27)).

@@ -1,4 +1,4 @@
-"""Topic names and QoS of the hetform graph (design-notes section 1), shared by every node.
+"""Topic names and QoS of the hetform graph (docs/design.md#graph), shared by every node.
 
 QoS per topic, and why:
 - lockstep: every sensor, link, command and status topic is RELIABLE / KEEP_LAST(100) /

@@ -7,7 +7,7 @@ On top of the schema (:mod:`hetform_bringup.scenario`) this checks
 - Theorem 1: lambda < 0, c > 0, k2 > Delta_omega, k1 > omega_M Delta_x + c Delta_y (27), and
   Remark 3's k1 > Delta_x for the default law;
 - the sampled boundary layer: tanh(./phi) at period h is unstable for h k / phi > 2
-  (design-notes section 5);
+  (docs/design.md#boundary-layer);
 - every expression finite over the run (offsets with two derivatives, paths with three),
   disturbances within their declared bounds (Eq. (2)), faults that cut agents off;
 - excitation: a follower whose desired motion never turns has omegabar = 0, where z2 is not
@@ -40,7 +40,7 @@ from .scenario import (
 WEIGHT_TOLERANCE = 1e-9
 """|sum_j w_ij - 1| above this is an error."""
 SAMPLED_LAYER_LIMIT = 2.0
-"""h k / phi above this makes the sampled tanh(./phi) layer unstable (design-notes section 5)."""
+"""h k / phi above this makes the sampled tanh(./phi) layer unstable (docs/design.md#boundary-layer)."""
 _DERIVATIVE_NAMES = ("", "first derivative", "second derivative", "third derivative")
 MAX_SAMPLES = 100_000
 """Expressions are checked at every control sample, or at this many evenly spaced ones in longer runs."""
@@ -238,7 +238,7 @@ def _weight_problems(agent: Agent, where: str) -> list[Problem]:
 
 def vehicle_problems(scenario: Scenario) -> list[Problem]:
     """Findings of ``Vehicle.check_assumptions`` per vehicle definition, unused definitions, and
-    a PVTOL vehicle leader (design-notes section 5)."""
+    a PVTOL vehicle leader (docs/design.md#pvtol-leader)."""
     used = {a.vehicle for a in scenario.agents} | {scenario.leader.vehicle}
     problems: list[Problem] = []
     for spec in scenario.vehicles:
@@ -254,7 +254,7 @@ def vehicle_problems(scenario: Scenario) -> list[Problem]:
         problems.append(Problem(
             "warning", "leader.vehicle", "a PVTOL leader is expected to struggle: its heading ODE (7)"
             " is second order with an unstable equilibrium, so it drifts from its path (started"
-            " at theta = 0) or lags it (at -pi/2) (design-notes section 5)"))
+            " at theta = 0) or lags it (at -pi/2) (docs/design.md#pvtol-leader)"))
     return problems
 
 
@@ -273,7 +273,7 @@ def _controlled(scenario: Scenario) -> list[tuple[int, Gains, frozenset[str], st
 
 def delta_y_bound(scenario: Scenario, agent_id: int) -> float:
     """Delta_y of agent i: the scenario's, or d * Delta_omega for the robot, whose plant turns
-    delta_omega into its only sway disturbance d * delta_omega (design-notes section 4)."""
+    delta_omega into its only sway disturbance d * delta_omega (docs/design.md#robot)."""
     spec = scenario.vehicle_of(agent_id)
     lever = spec.model.nonholonomic_lever if spec is not None else None
     return scenario.bounds.delta_y if lever is None else lever * scenario.bounds.delta_omega
@@ -315,7 +315,7 @@ def gain_conditions(scenario: Scenario, agent_id: int, gains: Gains) -> list[tup
                 found.append(("warning", "phi", f"h*{key}/phi = {_num(h)}*{_num(k)}/{_num(gains.phi)} ="
                               f" {ratio:.3g} > 2: the sampled tanh(./phi) layer is unstable; phi >"
                               f" {h * k / SAMPLED_LAYER_LIMIT:.3g} would be stable, e.g. phi: {h * k:.3g}"
-                              " (design-notes section 5)"))
+                              " (docs/design.md#boundary-layer)"))
     if gains.omega_min < 0.0:
         found.append(("error", "omega_min", f"omega_min = {_num(gains.omega_min)} must not be negative"))
     return found
@@ -419,7 +419,7 @@ def _disturbance_problems(scenario: Scenario, times: np.ndarray) -> list[Problem
             elif key == "delta_y" and lever is not None:
                 if peak > 0.0:
                     affected.setdefault(("warning", where, "ignored by the robot's plant: its sway"
-                                         " disturbance is d*delta_omega (design-notes section 4)"),
+                                         " disturbance is d*delta_omega (docs/design.md#robot)"),
                                         []).append(agent_id)
             elif peak > bound * (1.0 + 1e-9):
                 affected.setdefault(("warning", where, f"|{key}| reaches {peak:.4g} > bounds.{key} ="

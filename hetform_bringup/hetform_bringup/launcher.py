@@ -3,8 +3,8 @@
 A run is a folder (``runs/<scenario>-<time>/``) holding the scenario, the generated
 ``ros__parameters`` file of every node, each process's log and the bag. By default every node
 is its own OS process (the simulator, one per agent, the recorder); ``--in-process`` puts them
-all in this process on one executor. Start is readiness-gated by the simulator (design-notes
-section 3), never by sleeps.
+all in this process on one executor. Start is readiness-gated by the simulator (docs/design.md#lockstep,
+step 5), never by sleeps.
 """
 from __future__ import annotations
 

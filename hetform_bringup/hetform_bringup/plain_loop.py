@@ -2,8 +2,8 @@
 
 This is the middleware-free limit of ``hetform run``: the simulator's world and every agent's
 controller are built from the very parameter dictionaries the nodes get (so from the same
-parsing code), and stepped exactly as the lockstep protocol steps them (design-notes section
-3): at t_k every agent gets its own motion and the link samples stamped t_k that were
+parsing code), and stepped exactly as the lockstep protocol steps them (docs/design.md#lockstep
+steps 1-3): at t_k every agent gets its own motion and the link samples stamped t_k that were
 delivered, computes, and the world integrates to t_{k+1} with the commands held.
 """
 from __future__ import annotations

@@ -91,7 +91,7 @@ _T = {
 
 def graph_topics(node_ids: Iterable[int], edges: Iterable[tuple[int, int]], vehicle_leader: bool,
                  markers: bool = True) -> list[tuple[str, str]]:
-    """Every topic of a run (design-notes section 1) with its type, in a stable order.
+    """Every topic of a run (docs/design.md#graph) with its type, in a stable order.
 
     :param node_ids: agents that run a controller node (own motion, cmd, status).
     :param edges: (source j, target i) pairs: i's relative pose of j and j's motion as i hears it.

@@ -42,7 +42,7 @@ LINEAR_LAWS = ("remark3", "paper")
 MODES = ("lockstep", "realtime")
 DEFAULT_CONTROL_RATE_HZ = 100.0
 DEFAULT_LINK_TIMEOUT_PERIODS = 3.0
-"""link_timeout_s defaults to this many control periods (design-notes section 3)."""
+"""link_timeout_s defaults to this many control periods (docs/design.md#lost-links)."""
 DEFAULT_MAX_SUBSTEP_S = 0.001
 DEFAULT_AGENT_TIMEOUT_S = 5.0
 DEFAULT_OMEGA_MAX_RAD_S = 2.0
@@ -50,14 +50,14 @@ DEFAULT_OMEGA_MAX_RAD_S = 2.0
 PHI_PERIODS = 5.0
 PHI_FLOOR = 0.01
 """Default boundary layer phi = max(PHI_FLOOR, PHI_PERIODS * h): 0.05 at 100 Hz, 0.10 at 50 Hz,
-the paper's 0.01 at 1 kHz (design-notes section 5)."""
+the paper's 0.01 at 1 kHz (docs/design.md#boundary-layer)."""
 DEFAULT_GAINS = {"lambda": -1.0, "k1": 3.0, "k2": 3.0, "c": 3.0, "omega_min": 0.1}
 """Gains used where a scenario gives none; phi is rate-aware (see :func:`default_phi`)."""
 GAIN_KEYS = ("lambda", "k1", "k2", "c", "phi", "omega_min")
 DISTURBANCE_KEYS = ("delta_x", "delta_y", "delta_omega")
 CONTROLLER_OPTION_KEYS = ("switching", "disturbance_estimate", "estimate_lowpass_s", "heading_corrector",
                           "accel_lowpass_s", "implicit_periods")
-"""``controller:`` keys besides ``preset``: the sampling options of design-notes section 7."""
+"""``controller:`` keys besides ``preset``: the sampling options of docs/design.md#sampling-safe."""
 NOISE_KEYS = ("heading_rad", "velocity_mps", "yaw_rate_rad_s", "acceleration_mps2", "yaw_acceleration_rad_s2",
               "relative_position_m", "relative_heading_rad")
 """``noise:`` keys besides ``preset``: standard deviations of :class:`hetform_sim.world.SensorNoise`."""
@@ -69,7 +69,7 @@ SCENARIO_SUFFIXES = (".yaml", ".yml")
 def default_phi(control_rate_hz: float) -> float:
     """Rate-aware default width phi of the tanh(./phi) layer replacing sign() in Eq. (21) and Remark 3.
 
-    The sampled layer is stable only for h*k/phi < 2 (design-notes section 5).
+    The sampled layer is stable only for h*k/phi < 2 (docs/design.md#boundary-layer).
 
     :param control_rate_hz: control rate 1/h [Hz].
     :returns: phi = max(0.01, 5 h).
@@ -167,7 +167,7 @@ class Disturbance:
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """The sampling options of an agent's controller (design-notes section 7): a preset of
+    """The sampling options of an agent's controller (docs/design.md#sampling-safe): a preset of
     :data:`hetform_agent.controller.CONTROLLER_PRESETS` and the options set explicitly over it."""
 
     preset: str = DEFAULT_PRESET
@@ -305,7 +305,7 @@ class Bounds:
 
 @dataclass(frozen=True)
 class Timing:
-    """Run length, control rate, lockstep/realtime (design-notes section 3) and timeouts."""
+    """Run length, control rate, lockstep/realtime (docs/design.md#time) and timeouts."""
 
     duration_s: float
     control_rate_hz: float

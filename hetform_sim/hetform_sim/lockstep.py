@@ -1,4 +1,4 @@
-"""Lockstep bookkeeping on the wall clock (design-notes section 3), without ROS.
+"""Lockstep bookkeeping on the wall clock (docs/design.md#lockstep), without ROS.
 
 :class:`AnswerBook` tracks who must answer the open step, who has, and who is unresponsive
 (steps 2-3: a dead agent is given up after a timeout, so it never deadlocks the run).
@@ -104,7 +104,7 @@ class AnswerBook:
 
 
 class ProgressGate:
-    """Extra lockstep participants' reported progress (design-notes section 3, step 4).
+    """Extra lockstep participants' reported progress (docs/design.md#lockstep, step 3).
 
     Progress is a step index: the newest step a participant reports having handled. A
     participant that holds the simulator back for ``timeout_s`` without progress, or whose
@@ -142,7 +142,7 @@ class ProgressGate:
         return revived
 
     def missing(self) -> list[str]:
-        """Participants that have not reported yet (readiness, design-notes section 3 step 4)."""
+        """Participants that have not reported yet (readiness, docs/design.md#lockstep step 5)."""
         return [name for name in self.names if self.progress[name] is None]
 
     def _blocking(self, required: int) -> list[str]:

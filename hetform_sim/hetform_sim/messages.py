@@ -1,4 +1,4 @@
-"""World samples <-> hetform_msgs (design-notes section 2), filled into pre-built messages.
+"""World samples <-> hetform_msgs (docs/design.md#interfaces), filled into pre-built messages.
 
 The simulator builds every message object once and refills it each step (a publish
 serialises at once, so reuse is safe); these functions do the refilling. Stamps are integer

@@ -1,4 +1,4 @@
-"""The simulator node: the pure :class:`~hetform_sim.world.World` as ROS topics (design-notes 1-3).
+"""The simulator node: the pure :class:`~hetform_sim.world.World` as ROS topics (docs/design.md sections 1-3).
 
 Node ``simulator`` in namespace ``/sim``; parameters in :mod:`hetform_sim.parameters`. Topics,
 with names and QoS from :mod:`hetform_agent.topics` (which says why each QoS was chosen):

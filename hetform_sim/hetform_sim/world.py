@@ -95,7 +95,7 @@ NO_NOISE = SensorNoise()
 REALISTIC_NOISE = SensorNoise(heading_rad=0.002, velocity_mps=0.01, yaw_rate_rad_s=0.005, acceleration_mps2=0.05,
                               yaw_acceleration_rad_s2=0.05, relative_position_m=0.005, relative_heading_rad=0.002)
 """A small vessel's or robot's onboard sensing: 2 mrad compass, 1 cm/s speed log, 5 mrad/s gyro,
-0.05 m/s^2 and 0.05 rad/s^2 accelerations; ranging 5 mm and 2 mrad (design-notes section 7)."""
+0.05 m/s^2 and 0.05 rad/s^2 accelerations; ranging 5 mm and 2 mrad (docs/design.md#noise)."""
 NOISE_PRESETS: dict[str, SensorNoise] = {"none": NO_NOISE, "realistic": REALISTIC_NOISE}
 """Named noise settings (scenario key ``noise.preset``)."""
 

@@ -1,4 +1,4 @@
-"""The agent node in-process against a scripted sensor publisher (design-notes sections 1-3).
+"""The agent node in-process against a scripted sensor publisher (docs/design.md sections 1-3).
 
 Agent 6 of Example 1 (vessel, neighbours 1 and 5) sits at rest with its neighbours at rest, so
 every expected number follows by hand from Eq. (5): with heading 0 the formation error is
@@ -239,7 +239,7 @@ def test_defaults_follow_the_control_rate():
     values = {"control_rate_hz": 50.0, "vehicle.kind": "vessel_diagonal", "neighbors": [1], "weights": [1.0],
               "offsets_x": ["0"], "offsets_y": ["0"], **{f"vehicle.{k}": v for k, v in EQ29.items()}}
     config = build_setup(2, values).config
-    # phi = 5 h (design-notes section 5: 0.10 at 50 Hz), link_timeout_s = 3 h (section 3).
+    # phi = 5 h (docs/design.md#boundary-layer: 0.10 at 50 Hz), link_timeout_s = 3 h (#lost-links).
     assert (config.control_period_s, config.phi, config.link_timeout_s) == pytest.approx((0.02, 0.10, 0.06))
     assert build_setup(2, dict(values, control_rate_hz=1000.0)).config.phi == 0.01  # the paper's, Sec. 6
 

@@ -1,4 +1,4 @@
-"""The agent node's controller.* parameters: a preset and per-option overrides (design-notes section 7)."""
+"""The agent node's controller.* parameters: a preset and per-option overrides (docs/design.md#sampling-safe)."""
 from __future__ import annotations
 
 import pytest

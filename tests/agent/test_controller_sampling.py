@@ -1,9 +1,9 @@
-"""The controller's sampling options in closed loop (design-notes section 7): the heading corrector.
+"""The controller's sampling options in closed loop (docs/design.md#sampling-safe): the heading corrector.
 
 One vessel (Eq. (29)) keeps 2 m behind a virtual leader on a circle of 4 m at 0.5 rad/s, under the
 paper's disturbances, with implicit switching and the disturbance estimate. It starts on its slot,
 so after 36 s what is left of the start is far below the floor (the slow lateral mode decays like
-exp(-omega^2 t), design-notes / test_closed_loop). Holding pbar'' over a period biases the feasible
+exp(-omega^2 t), test_closed_loop). Holding pbar'' over a period biases the feasible
 heading by O(h) and the floor follows; the corrector's linear interpolation makes it O(h^2).
 """
 from __future__ import annotations

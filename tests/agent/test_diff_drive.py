@@ -1,4 +1,4 @@
-"""Wheeled robot, Sec. 5.1 reconstruction (design notes 4) against hand-computed values."""
+"""Wheeled robot, Sec. 5.1 reconstruction (docs/design.md#robot) against hand-computed values."""
 from __future__ import annotations
 
 import math

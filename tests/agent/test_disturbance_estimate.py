@@ -1,4 +1,4 @@
-"""One-step disturbance estimate (design-notes section 7.3), alone and with the implicit term on z' = u + d(t)."""
+"""One-step disturbance estimate (docs/design.md#disturbance-estimate), alone and with the implicit term on z' = u + d(t)."""
 from __future__ import annotations
 
 import math

@@ -192,7 +192,7 @@ def _circle_thetabar(vehicle, h, corrector, duration=2.0):
 
 @pytest.mark.parametrize("params", ["eq29", "eq30"])
 def test_heading_corrector_turns_the_vessels_order_h_bias_into_order_h_squared(params):
-    # Design-notes section 7.1: holding pbar'' over a period biases the stiff first-order ODE by
+    # docs/design.md#heading-corrector: holding pbar'' over a period biases the stiff first-order ODE by
     # O(h); interpolating it linearly leaves O(h^2). Reference: h = 2.5e-4 with the corrector.
     vessel = make_vehicle("vessel_diagonal", params)
     reference = _circle_thetabar(vessel, 2.5e-4, True)

@@ -59,7 +59,7 @@ def _ds_dv_x(vehicle, v_x, v_y, omega, eps=1e-6):
 
 @pytest.mark.parametrize("omega", [0.8, -0.4])
 def test_robot_s_does_not_depend_on_v_x(omega):
-    """Design-notes section 5 (a): why 'remark3' is the default.
+    """docs/design.md#law-25: why 'remark3' is the default.
 
     ds/dv_x = -omega (from -omega z1) + omega (Psi's omega v_x) + dfy/dv_x - (a_y/a_omega) df_omega/dv_x;
     for the robot f_y = d f_omega and a_y = d, a_omega = 1, so the last two cancel: u1, which acts

@@ -1,4 +1,4 @@
-"""Neighbour fusion, Eq. (6), and link bookkeeping (design-notes section 3) against hand numbers."""
+"""Neighbour fusion, Eq. (6), and link bookkeeping (docs/design.md#lost-links) against hand numbers."""
 from __future__ import annotations
 
 import math

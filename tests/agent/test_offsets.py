@@ -10,7 +10,7 @@ from hetform_agent.offsets import Offset, linear_offset_texts, rotating_offset_t
 
 
 def _inner(k: int) -> tuple[float, float]:
-    """Pentagram inner vertex k = 1..5: radius 3 m, angle 90 + 72 (k - 1) deg (design notes 6)."""
+    """Pentagram inner vertex k = 1..5: radius 3 m, angle 90 + 72 (k - 1) deg (docs/design.md#example1)."""
     angle = math.radians(90 + 72 * (k - 1))
     return 3 * math.cos(angle), 3 * math.sin(angle)
 

@@ -1,4 +1,4 @@
-"""Sampled switching terms: the paper's tanh(./phi) and the implicit projected term (design-notes section 7.2)."""
+"""Sampled switching terms: the paper's tanh(./phi) and the implicit projected term (docs/design.md#implicit-switching)."""
 from __future__ import annotations
 
 import math

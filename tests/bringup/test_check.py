@@ -165,7 +165,7 @@ def test_sampled_boundary_layer_warns_and_suggests_a_stable_phi():
     lines = problems(MINIMAL + "gains: {phi: 0.01}\n")
     # h k / phi = 0.01 * 3 / 0.01 = 3 > 2, stable for phi > h k / 2 = 0.015
     assert lines.count("t.yaml: gains.phi: warning: h*k1/phi = 0.01*3/0.01 = 3 > 2: the sampled tanh(./phi) layer"
-                       " is unstable; phi > 0.015 would be stable, e.g. phi: 0.03 (design-notes section 5);"
+                       " is unstable; phi > 0.015 would be stable, e.g. phi: 0.03 (docs/design.md#boundary-layer);"
                        " affects agents 1-2") == 1
     assert len([line for line in lines if "h*k2/phi" in line]) == 1
 
@@ -209,7 +209,7 @@ def test_disturbance_bounds_and_the_robot_delta_y():
     assert "t.yaml: disturbance.delta_y: warning: |delta_y| reaches 0.1 > bounds.delta_y = 0, so Theorem 1's gain" \
            " conditions do not cover it (Eq. (2)); affects agent 1" in lines
     assert ("t.yaml: disturbance.delta_y: warning: ignored by the robot's plant: its sway disturbance is"
-            " d*delta_omega (design-notes section 4); affects agent 2") in lines
+            " d*delta_omega (docs/design.md#robot); affects agent 2") in lines
 
 
 def test_path_expressions_need_three_finite_derivatives():

@@ -168,7 +168,7 @@ def test_shutting_the_context_down_finalises_the_bag(tmp_path):
     recorder.destroy_node()  # after shutdown: finish is idempotent
 
 
-def test_graph_topics_follow_design_notes_section_1():
+def test_graph_topics_follow_the_documented_graph():
     topics = graph_topics([1, 2], [(0, 1), (1, 2)], vehicle_leader=False)
     names = [t for t, _ in topics]
     assert names == [

@@ -210,7 +210,7 @@ def test_bad_scenario_is_one_line_per_problem_and_exit_1(tmp_path, capfd):
 
 
 def test_law_25_divergence_is_reported(tmp_path, domain_id, capfd):
-    """Design-notes 5: the paper's law (25) as written diverges; the run says so in one line."""
+    """docs/design.md#law-25: the paper's law (25) as written diverges; the run says so in one line."""
     scenario = tmp_path / "paper_law.yaml"
     scenario.write_text(resolve("example2_triangle").read_text() + "\nlinear_law: paper\n")
     code = hetform(["run", str(scenario), "--in-process", "--duration", "5", "--no-record",

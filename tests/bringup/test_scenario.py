@@ -53,7 +53,7 @@ def nominal_positions(sc: S.Scenario, leader_xy: tuple[float, float], t: float) 
 
 
 # ---------------------------------------------------------------------------------------------
-# Shipped scenarios, exactly as design-notes section 6
+# Shipped scenarios, exactly as docs/design.md#examples
 
 
 def test_the_four_shipped_scenarios_load():

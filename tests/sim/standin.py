@@ -79,7 +79,7 @@ class StandinAgent(Node):
         self.create_subscription(BodyMotion, topics.motion_topic(agent_id), self._on_motion, sensor_qos,
                                  raw=True, event_callbacks=sub_events)
         self.gnss: list[PointStamped] = []
-        if agent_id == 0:  # a vehicle leader hears its GNSS (design-notes section 1)
+        if agent_id == 0:  # a vehicle leader hears its GNSS (docs/design.md#graph)
             self.create_subscription(PointStamped, topics.GNSS_TOPIC, self._link_recorder(self.gnss, PointStamped),
                                      sensor_qos, raw=True, event_callbacks=sub_events)
         self.motions: list[BodyMotion] = []

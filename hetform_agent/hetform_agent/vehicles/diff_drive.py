@@ -1,7 +1,7 @@
 """Differentially driven wheeled mobile robot, Sec. 5.1 and the Appendix.
 
-Sec. 5.1's equations are missing from the text; this is the reconstruction of design notes
-section 4 from the Appendix and the constraint v_y = d omega:
+Sec. 5.1's equations are missing from the text; this is the reconstruction of docs/design.md#robot
+from the Appendix and the constraint v_y = d omega:
 m~ = m + 2J/r^2, I~ = I + m d^2 + a^2 J/r^2, f_x = (m d/m~) omega^2,
 f_omega = -(m d/I~) omega v_x, f_y = d f_omega, a_y = d, a_omega = 1,
 tau1 = (tau_L + tau_R)/(m~ r), tau2 = a (tau_R - tau_L)/(2 I~ r), eta = m d^2/I~.

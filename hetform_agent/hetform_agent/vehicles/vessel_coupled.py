@@ -2,7 +2,7 @@
 
 The plant is the Appendix's M v' + C(v) + D v = [F, 0, T] with symmetric M and D. The
 generic form is Sec. 5.3's, except that f_omega' carries the Appendix damping
--(d23 v_y + d33 omega)/m33 (the text's -d23 omega/m33 is a typo, design notes section 4).
+-(d23 v_y + d33 omega)/m33 (the text's -d23 omega/m33 is a typo, docs/design.md#vessel-coupled).
 
 Two of the paper's claims do not follow from its own f_y, and ``check_assumptions`` says so:
 

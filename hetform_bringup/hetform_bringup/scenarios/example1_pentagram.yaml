@@ -1,4 +1,4 @@
-# Example 1 of the paper (Sec. 6.1, design-notes section 6): eleven heterogeneous vehicles keep a
+# Example 1 of the paper (Sec. 6.1, docs/design.md#example1): eleven heterogeneous vehicles keep a
 # pentagram that rotates counter-clockwise at 0.5 rad/s around a vessel leader travelling along
 # the x axis at 1 m/s. Links 5->6 and 4->9 break for good at t = 5 s. Reference: docs/scenarios.md.
 name: example1_pentagram
@@ -34,7 +34,7 @@ pattern:
     10: {radius: 9.434, angle_deg: 342}
     6: {radius: 9.434, angle_deg: 414}
 
-# Fig. 3(a) is missing from the text; topology of design-notes section 6. Offsets come from
+# Fig. 3(a) is missing from the text; topology of docs/design.md#example1. Offsets come from
 # the pattern; weights w_61 = 0.4, w_65 = 0.6, w_93 = 0.3, w_94 = 0.7, all others 1.
 agents:
   - {id: 1, vehicle: vessel29, initial_pose: [-0.045, 5.023, 0.0], neighbors: {0: 1.0}}

@@ -1,6 +1,6 @@
 # Example 2 with the paper's own leader: agent 0 is the PVTOL aircraft of Sec. 5.4
 # (m = 1, I = 0.1, eps = 0.2, g = 9.81) tracking (t, sin t) with the same control law.
-# EXPECTED TO STRUGGLE (design-notes section 5): the PVTOL's feasible-heading ODE (7) is second
+# EXPECTED TO STRUGGLE (docs/design.md#pvtol-leader): the PVTOL's feasible-heading ODE (7) is second
 # order with an unstable equilibrium (thrust along the needed acceleration) and an undamped one
 # (reversed). Started at theta = 0, as the paper says, it drifts away from its path; started at
 # theta = -pi/2 it lags the path. Either way the followers form around where the leader is, not
@@ -9,7 +9,7 @@
 name: example2_pvtol_leader
 description: >-
   Paper Example 2 with its PVTOL leader as a vehicle on (t, sin t); expected to struggle
-  (the PVTOL's heading ODE (7) is unstable, design-notes section 5).
+  (the PVTOL's heading ODE (7) is unstable, docs/design.md#pvtol-leader).
 
 vehicles:
   pvtol: {kind: pvtol, parameters: pvtol_example2}       # agent 0, Sec. 5.4

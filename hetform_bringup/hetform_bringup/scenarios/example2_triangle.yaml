@@ -1,6 +1,6 @@
-# Example 2 of the paper (Sec. 6.2, design-notes section 6): six vehicles keep an isosceles right
+# Example 2 of the paper (Sec. 6.2, docs/design.md#example2): six vehicles keep an isosceles right
 # triangle that shrinks with time (legs sqrt(2) (20 - t/6)) behind a leader on the sine path
-# (t, sin t). The leader is virtual here (design-notes section 5: a PVTOL vehicle leader drifts
+# (t, sin t). The leader is virtual here (docs/design.md#pvtol-leader: a PVTOL vehicle leader drifts
 # from or lags its path); example2_pvtol_leader is the variant with the paper's PVTOL.
 # Reference: docs/scenarios.md.
 name: example2_triangle
