@@ -11,7 +11,7 @@ MSGS   := $(wildcard hetform_msgs/msg/*.msg) hetform_msgs/CMakeLists.txt hetform
 PYPKGS := hetform_agent hetform_sim hetform_bringup
 PYTEST_ARGS ?=
 
-.PHONY: setup test demo clean distclean tools
+.PHONY: setup test test-fast lint demo clean distclean tools
 
 setup: $(VENV)/.stamp-packages
 
@@ -23,11 +23,11 @@ tools:
 	  else echo "error: missing build tools:$$missing (install cmake, g++ and make)"; exit 1; fi; \
 	fi
 
-$(VENV)/.stamp-deps: requirements/ros-jazzy.txt requirements/python.txt requirements/lock.txt
+$(VENV)/.stamp-deps: requirements/ros-jazzy.txt requirements/python.txt requirements/test.txt requirements/lock.txt
 	@$(MAKE) --no-print-directory tools
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	@echo "installing pinned ROS 2 Jazzy wheels and Python dependencies into .venv ..."
-	$(PIP) install -r requirements/ros-jazzy.txt -r requirements/python.txt -c requirements/lock.txt
+	$(PIP) install -r requirements/ros-jazzy.txt -r requirements/python.txt -r requirements/test.txt -c requirements/lock.txt
 	@touch $@
 
 $(VENV)/.stamp-msgs: $(VENV)/.stamp-deps $(MSGS)
@@ -50,8 +50,18 @@ $(VENV)/.stamp-packages: $(VENV)/.stamp-msgs $(foreach p,$(PYPKGS),$(p)/setup.py
 	@test -x $(VENV)/bin/hetform || { echo "error: .venv/bin/hetform was not installed"; exit 1; }
 	@touch $@
 
-test: setup
+test: setup lint
 	$(PY) -m pytest $(PYTEST_ARGS)
+
+# The unit tests only: no ROS node spun, no process launched, no whole scenario run (the
+# `slow` marker, pytest.ini).
+test-fast: setup
+	$(PY) -m pytest -m "not slow" $(PYTEST_ARGS)
+
+# ruff (pyflakes + pycodestyle) on every Python file, mypy on the pure cores (pyproject.toml).
+lint: setup
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/mypy
 
 # The main job: Example 1 of the paper, one process per node, lockstep, recorded into runs/
 # with its plots and summary.

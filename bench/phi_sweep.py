@@ -11,7 +11,6 @@ change of tau1 and tau2 over the window) and the wall time per controller step.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path

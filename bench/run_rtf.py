@@ -18,7 +18,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from pathlib import Path
 
 from hetform_bringup.plain_loop import run_scenario
 from hetform_bringup.scenario import load, resolve

@@ -24,7 +24,7 @@ from __future__ import annotations
 import ast
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Union
+from typing import Callable, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -712,6 +712,12 @@ class Expression:
     def is_constant(self) -> bool:
         """True if the expression does not depend on t."""
         return not self._root.depends_on_t
+
+    @overload
+    def value(self, t: float) -> float: ...
+
+    @overload
+    def value(self, t: ArrayLike) -> np.ndarray: ...
 
     def value(self, t: float | ArrayLike) -> float | np.ndarray:
         """Value at time t.

@@ -265,7 +265,7 @@ class FeasibleHeading:
             else:
                 jerk = (0.0, 0.0)
             n = max(1, math.ceil(h / self._max_substep_s - 1e-9))
-            if self.order == 1:
+            if self._rate is not None:  # first order
                 self._thetabar = _rk4_first_order(self._rate, self._thetabar, pd0, pdd0, jerk, h, n)
             else:
                 self._thetabar, self._omegabar = _rk4_second_order(
@@ -278,7 +278,7 @@ class FeasibleHeading:
         thetabar = self._thetabar
         vbar_x, vbar_y = body_components(thetabar, *pbar_dot)
         a_x_b, a_y_b = body_components(thetabar, *pbar_ddot)
-        if self.order == 2:
+        if self._rate is None:  # second order
             omegabar = self._omegabar
             omegabar_dot = omegabar_rate_second_order(self._vehicle, thetabar, omegabar, pbar_dot, pbar_ddot)
         else:

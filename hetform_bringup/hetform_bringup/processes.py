@@ -7,7 +7,6 @@ SIGTERM and SIGKILL after grace periods.
 from __future__ import annotations
 
 import ctypes
-import os
 import signal
 import subprocess
 import time

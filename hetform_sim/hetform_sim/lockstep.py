@@ -147,7 +147,7 @@ class ProgressGate:
 
     def _blocking(self, required: int) -> list[str]:
         return [name for name in self.names if name not in self.unresponsive
-                and (self.progress[name] is None or self.progress[name] < required)]
+                and ((progress := self.progress[name]) is None or progress < required)]
 
     def allows(self, required: int) -> bool:
         """Every live participant has reported at least step ``required``."""

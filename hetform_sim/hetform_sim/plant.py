@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from typing import Callable, Sequence, cast
 
 from hetform_agent.vehicles import State, Vehicle
 
@@ -87,4 +87,4 @@ def integrate(vehicle: Vehicle, state: Sequence[float], actuators: Sequence[floa
         d_end = disturbance_fn(t_end)
         state = _rk4(vehicle, state, actuators, h, d_start, disturbance_fn(0.5 * (t_start + t_end)), d_end)
         t_start, d_start = t_end, d_end
-    return state
+    return cast(State, state)  # n >= 1: the last _rk4 step's State

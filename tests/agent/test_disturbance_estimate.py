@@ -1,4 +1,5 @@
-"""One-step disturbance estimate (docs/design.md#disturbance-estimate), alone and with the implicit term on z' = u + d(t)."""
+"""One-step disturbance estimate (docs/design.md#disturbance-estimate), alone and with the implicit term
+on z' = u + d(t)."""
 from __future__ import annotations
 
 import math

@@ -1,4 +1,5 @@
-"""Sampled switching terms: the paper's tanh(./phi) and the implicit projected term (docs/design.md#implicit-switching)."""
+"""Sampled switching terms: the paper's tanh(./phi) and the implicit projected term
+(docs/design.md#implicit-switching)."""
 from __future__ import annotations
 
 import math

@@ -156,7 +156,8 @@ def test_node_argv_per_kind(tmp_path):
     assert _node_argv("sim", plan) == base + ["sim"] + scenario + [
         "--params-file", str(plan.param_files[SIMULATOR_NODE])]
     assert _node_argv("recorder", plan) == base + ["recorder"] + scenario + [
-        "--bag", str(plan.bag), "--run-dir", str(plan.run_dir), "--topic", "/sim/ground_truth:hetform_msgs/msg/GroundTruth"]
+        "--bag", str(plan.bag), "--run-dir", str(plan.run_dir),
+        "--topic", "/sim/ground_truth:hetform_msgs/msg/GroundTruth"]
 
 
 # -- checkpoints, Summary ---------------------------------------------------------------------

@@ -11,7 +11,6 @@ import re
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +24,7 @@ from hetform_bringup.report import load_run
 from hetform_bringup.scenario import resolve
 from hetform_bringup.testing import wait_for
 
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.timeout(300), pytest.mark.slow]
 
 
 def rms_series(bag: Path) -> tuple[np.ndarray, np.ndarray]:
