@@ -13,6 +13,17 @@ if os.environ.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp") != "rmw_fastrtps_cpp
     del os.environ["RMW_IMPLEMENTATION"]
 
 
+ROS_FIXTURES = frozenset({"ros_context", "executor", "private_context", "private_executor"})
+"""Fixtures that initialise rclpy: a test using one is ``slow`` without saying so itself."""
+
+
+@pytest.hookimpl(tryfirst=True)  # before ``-m`` deselects
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if ROS_FIXTURES.intersection(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture
 def domain_id():
     """A DDS domain id of this test's own."""
@@ -35,3 +46,21 @@ def executor(ros_context):
     background = BackgroundExecutor(ros_context)
     yield background
     background.shutdown()
+
+
+@pytest.fixture(autouse=True)
+def _unit_tests_touch_no_ros(request, monkeypatch):
+    """Under ``-m "not slow"`` (``make test-fast``), a test that initialises rclpy or starts a
+    process fails unless it carries the ``slow`` marker, so the fast set stays unit tests."""
+    if "not slow" not in (request.config.getoption("markexpr") or "") or request.node.get_closest_marker("slow"):
+        return
+    import subprocess
+
+    import rclpy
+
+    def refuse(what):
+        def call(*_args, **_kwargs):
+            pytest.fail(f"{request.node.nodeid} {what} but is not marked slow (pytest.ini)", pytrace=False)
+        return call
+    monkeypatch.setattr(rclpy, "init", refuse("initialises rclpy"))
+    monkeypatch.setattr(subprocess, "Popen", refuse("starts a process"))

@@ -308,6 +308,7 @@ def _run_main(params: dict, domain_id: int, tmp_path) -> subprocess.Popen:
                             env=dict(os.environ, ROS_DOMAIN_ID=str(domain_id)), stderr=subprocess.PIPE, text=True)
 
 
+@pytest.mark.slow
 def test_main_exits_with_one_line_on_bad_parameters(domain_id, tmp_path):
     params = dict(follower_parameters(), id=3, **{"vehicle.kind": "boat"})
     proc = _run_main({"/agent_3/controller": {"ros__parameters": params}}, domain_id, tmp_path)

@@ -15,6 +15,7 @@ from hetform_agent.paths import circle_path
 from hetform_agent.vehicles import make_vehicle
 from hetform_sim.world import AgentConfig, EdgeConfig, FaultConfig, LeaderConfig, World, WorldConfig
 
+pytestmark = pytest.mark.slow  # closed-loop runs of whole small formations
 PATH = circle_path(4.0, 0.5)
 PERIOD = 0.01
 SETTLED = slice(round(25.0 / PERIOD), None)  # samples from 25 s on

@@ -19,6 +19,7 @@ from hetform_agent.paths import circle_path
 from hetform_agent.vehicles import make_vehicle
 from hetform_sim.world import AgentConfig, EdgeConfig, LeaderConfig, World, WorldConfig
 
+pytestmark = pytest.mark.slow  # closed-loop runs of whole small formations
 BEHIND = Offset.constant(-2.0, 0.0)
 
 

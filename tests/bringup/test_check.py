@@ -73,6 +73,7 @@ def test_malformed_scenario_fails_with_its_expected_message(path, capsys):
     assert out[:-1] == report.lines() and out[-1] == report.summary()
 
 
+@pytest.mark.slow
 def test_cli_never_prints_a_traceback_for_the_corpus():
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(str(REPO / p) for p in
                                                       ("hetform_agent", "hetform_sim", "hetform_bringup"))}

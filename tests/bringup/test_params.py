@@ -227,6 +227,7 @@ def test_parameter_files_round_trip(tmp_path):
         assert flatten(document[node]["ros__parameters"]) == P.node_parameters(sc)[node]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["tricky", "quickstart"])
 def test_rcl_reads_every_parameter_with_its_type(tmp_path, name):
     sc = tricky() if name == "tricky" else S.load(S.resolve(name))
@@ -241,6 +242,7 @@ def test_rcl_reads_every_parameter_with_its_type(tmp_path, name):
         assert P.agent_parameters(sc, 1)["offsets_x"][0] == "1e-05"
 
 
+@pytest.mark.slow
 def test_the_simulator_reader_accepts_the_file(tmp_path):
     from hetform_sim.parameters import read_settings, read_world
 

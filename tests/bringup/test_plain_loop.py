@@ -2,11 +2,14 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from hetform_bringup.cli import main as hetform
 from hetform_bringup.plain_loop import run_scenario
 from hetform_bringup.report import load_run
 from hetform_bringup.scenario import load, resolve
+
+pytestmark = pytest.mark.slow
 
 
 def test_plain_loop_reproduces_the_in_process_lockstep_run(tmp_path, domain_id, capfd):

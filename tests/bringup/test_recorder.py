@@ -158,6 +158,7 @@ def test_best_effort_publishers_get_a_best_effort_subscription(private_context, 
         assert bag.start_ns > 1e18  # wall receive time
 
 
+@pytest.mark.slow
 def test_shutting_the_context_down_finalises_the_bag(tmp_path):
     with isolated_context() as context:
         recorder = RecorderNode(tmp_path / "bag", [("/sim/ground_truth", None)], context=context)
@@ -271,6 +272,7 @@ def test_after_sigkill_the_file_is_readable_up_to_the_last_chunk(ros_context, ex
         assert sum(1 for _ in reader.messages()) == len(rescued.messages)
 
 
+@pytest.mark.slow
 def test_bad_input_is_one_line_and_exit_1(tmp_path, domain_id):
     (tmp_path / "taken").mkdir()
     (tmp_path / "taken" / "file").write_text("x")

@@ -21,6 +21,8 @@ from hetform_agent import topics
 from hetform_bringup.testing import BackgroundExecutor, isolated_context, wait_for
 from hetform_sim.node import EXIT_DIVERGED, EXIT_FAILED, EXIT_OK, Phase, SimulatorNode
 
+pytestmark = pytest.mark.slow
+
 PAPER = ["0.25*sin(t) + 0.5*sin(20*t)", "0", "0.4*sin(t) + 0.5*sin(10*t)"]
 ROBOT = ("tau_L", "tau_R")
 VESSEL = ("F", "T")
