@@ -15,7 +15,9 @@ had open; :func:`recover` reads such a file up to its last complete chunk and ca
 again as a finalised bag.
 
 This module has no ROS dependency beyond the interface files (``interfaces.py``): QoS
-profiles are plain :class:`QosSpec` values here.
+profiles are plain :class:`QosSpec` values here, laid out and parsed by rosbags' rosbag2
+metadata functions (``dump_qos_v9``, ``parse_qos``), so ``offered_qos_profiles`` is exactly
+what rosbags and ``ros2 bag`` read.
 """
 from __future__ import annotations
 
@@ -35,6 +37,8 @@ from mcap.reader import make_reader
 from mcap.records import Attachment, Channel, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
 
 from hetform_bringup.interfaces import InterfaceError, msg_definition, normalise_type, type_hash
 
@@ -73,60 +77,49 @@ class QosSpec:
 
     def as_dict(self) -> dict:
         """The rosbag2 v9 mapping (``offered_qos_profiles`` list item)."""
-        return {
-            "history": self.history, "depth": self.depth, "reliability": self.reliability,
-            "durability": self.durability, "deadline": _time_dict(self.deadline_ns),
-            "lifespan": _time_dict(self.lifespan_ns), "liveliness": self.liveliness,
-            "liveliness_lease_duration": _time_dict(self.liveliness_lease_duration_ns),
-            "avoid_ros_namespace_conventions": self.avoid_ros_namespace_conventions,
-        }
+        return dict(dump_qos_v9([self.to_rosbags()])[0])
+
+    def to_rosbags(self) -> Qos:
+        """The same profile as a rosbags ``Qos`` (a policy name rosbags does not know is UNKNOWN)."""
+        def policy(kind, name: str):
+            return kind.__members__.get(name.upper(), kind.UNKNOWN)
+        return Qos(policy(QosHistory, self.history), self.depth, policy(QosReliability, self.reliability),
+                   policy(QosDurability, self.durability), _qos_time(self.deadline_ns), _qos_time(self.lifespan_ns),
+                   policy(QosLiveliness, self.liveliness), _qos_time(self.liveliness_lease_duration_ns),
+                   self.avoid_ros_namespace_conventions)
+
+    @classmethod
+    def from_rosbags(cls, qos: Qos) -> "QosSpec":
+        """Inverse of :meth:`to_rosbags`."""
+        return cls(history=qos.history.name.lower(), depth=int(qos.depth), reliability=qos.reliability.name.lower(),
+                   durability=qos.durability.name.lower(), liveliness=qos.liveliness.name.lower(),
+                   deadline_ns=_time_ns(qos.deadline), lifespan_ns=_time_ns(qos.lifespan),
+                   liveliness_lease_duration_ns=_time_ns(qos.liveliness_lease_duration),
+                   avoid_ros_namespace_conventions=bool(qos.avoid_ros_namespace_conventions))
 
     @classmethod
     def from_dict(cls, item: Mapping) -> "QosSpec":
-        """Inverse of :meth:`as_dict`; numeric policies (rosbag2 v8) become their names."""
-        def name(value: object, names: Sequence[str]) -> str:
-            if isinstance(value, int):
-                return names[value] if 0 <= value < len(names) else "unknown"
-            return str(value).lower()
-        policies = ("system_default", "reliable", "best_effort", "unknown")
-        return cls(
-            history=name(item.get("history", "keep_last"), ("system_default", "keep_last", "keep_all", "unknown")),
-            depth=int(item.get("depth", 10)),
-            reliability=name(item.get("reliability", "reliable"), policies),
-            durability=name(item.get("durability", "volatile"),
-                            ("system_default", "transient_local", "volatile", "unknown")),
-            liveliness=name(item.get("liveliness", "automatic"),
-                            ("system_default", "automatic", "manual_by_node", "manual_by_topic", "unknown")),
-            deadline_ns=_time_ns(item.get("deadline")),
-            lifespan_ns=_time_ns(item.get("lifespan")),
-            liveliness_lease_duration_ns=_time_ns(item.get("liveliness_lease_duration")),
-            avoid_ros_namespace_conventions=bool(item.get("avoid_ros_namespace_conventions", False)))
+        """Inverse of :meth:`as_dict`; numeric policies (rosbag2 v8) become their names, missing keys
+        their defaults."""
+        return cls.from_rosbags(parse_qos([{**_DEFAULT_ITEM, **item}])[0])
 
 
-def _time_dict(ns: int) -> dict:
-    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+def _qos_time(ns: int) -> QosTime:
+    return QosTime(ns // 1_000_000_000, ns % 1_000_000_000)
 
 
-def _time_ns(item: Mapping | None) -> int:
-    if not item:
-        return INFINITE_NS
-    return int(item["sec"]) * 1_000_000_000 + int(item["nsec"])
+def _time_ns(time: QosTime) -> int:
+    return int(time.sec) * 1_000_000_000 + int(time.nsec)
 
 
 def qos_yaml(profiles: Sequence[QosSpec]) -> str:
-    """``offered_qos_profiles`` text of a channel, in rosbag2 v9 form (one list item per publisher)."""
-    def flow(ns: int) -> str:
-        t = _time_dict(ns)
-        return f"{{sec: {t['sec']}, nsec: {t['nsec']}}}"
-    out = []
-    for q in profiles:
-        out.append(
-            f"- history: {q.history}\n  depth: {q.depth}\n  reliability: {q.reliability}\n"
-            f"  durability: {q.durability}\n  deadline: {flow(q.deadline_ns)}\n"
-            f"  lifespan: {flow(q.lifespan_ns)}\n  liveliness: {q.liveliness}\n"
-            f"  liveliness_lease_duration: {flow(q.liveliness_lease_duration_ns)}\n"
-            f"  avoid_ros_namespace_conventions: {'true' if q.avoid_ros_namespace_conventions else 'false'}\n")
-    return "".join(out)
+    """``offered_qos_profiles`` text of a channel, in rosbag2 v9 form (one list item per publisher).
+
+    The mapping is rosbags' (``dump_qos_v9``); block style with flow-style times, as rosbag2 writes it.
+    """
+    if not profiles:
+        return ""
+    return yaml.safe_dump(dump_qos_v9([q.to_rosbags() for q in profiles]), sort_keys=False, default_flow_style=None)
 
 
 def parse_qos_yaml(text: str) -> list[QosSpec]:
@@ -136,6 +129,7 @@ def parse_qos_yaml(text: str) -> list[QosSpec]:
 
 
 DEFAULT_QOS = QosSpec()
+_DEFAULT_ITEM = DEFAULT_QOS.as_dict()
 
 
 def stamp_first(definition: str) -> bool:

@@ -172,6 +172,21 @@ def test_qos_text_round_trips_and_matches_rosbags():
     assert (ours[1].deadline.sec, ours[1].deadline.nsec) == (1, 500_000_000)
 
 
+def test_qos_text_is_rosbag2s_layout_and_rosbags_profiles_convert_both_ways():
+    assert qos_yaml([QosSpec(durability="transient_local", depth=100)]) == (
+        "- history: keep_last\n  depth: 100\n  reliability: reliable\n  durability: transient_local\n"
+        "  deadline: {sec: 9223372036, nsec: 854775807}\n  lifespan: {sec: 9223372036, nsec: 854775807}\n"
+        "  liveliness: automatic\n  liveliness_lease_duration: {sec: 9223372036, nsec: 854775807}\n"
+        "  avoid_ros_namespace_conventions: false\n")
+    assert qos_yaml([]) == "" and parse_qos_yaml("") == []
+    spec = QosSpec(history="keep_all", reliability="best_available", lifespan_ns=2_000_000_001,
+                   avoid_ros_namespace_conventions=True)
+    assert QosSpec.from_rosbags(spec.to_rosbags()) == spec
+    # rosbag2 v8 numeric policies, and keys a writer left out take the defaults
+    assert QosSpec.from_dict({"history": 2, "depth": 0, "reliability": 2}) == QosSpec(
+        history="keep_all", depth=0, reliability="best_effort")
+
+
 def test_bad_bags_are_clear_errors(tmp_path, bag):
     with pytest.raises(BagError, match="no such bag"):
         BagReader(tmp_path / "missing")
