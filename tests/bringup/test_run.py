@@ -11,7 +11,6 @@ import re
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +25,7 @@ from hetform_bringup.scenario import resolve
 from hetform_bringup.testing import wait_for
 from launched import children as _children, cmdline as _cmdline, launch as _launch
 
-pytestmark = pytest.mark.timeout(300)
+pytestmark = [pytest.mark.timeout(300), pytest.mark.slow]
 
 
 def rms_series(bag: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -179,7 +178,7 @@ def test_bad_scenario_is_one_line_per_problem_and_exit_1(tmp_path, capfd):
 
 
 def test_law_25_divergence_is_reported(tmp_path, domain_id, capfd):
-    """Design-notes 5: the paper's law (25) as written diverges; the run says so in one line."""
+    """docs/design.md#law-25: the paper's law (25) as written diverges; the run says so in one line."""
     scenario = tmp_path / "paper_law.yaml"
     scenario.write_text(resolve("example2_triangle").read_text() + "\nlinear_law: paper\n")
     code = hetform(["run", str(scenario), "--in-process", "--duration", "5", "--no-record",
