@@ -83,7 +83,8 @@ def main() -> None:
             control, plant = time_scenario(name, preset, args.duration)
             for kind in sorted(control):
                 c, p = stats_us(control[kind]), stats_us(plant[kind])
-                print(f"| {name:<20} | {preset:<8} | {kind:<16} | {c[0]:7.1f} / {c[1]:7.1f} | {p[0]:7.1f} / {p[1]:7.1f} |",
+                print(f"| {name:<20} | {preset:<8} | {kind:<16} | {c[0]:7.1f} / {c[1]:7.1f}"
+                      f" | {p[0]:7.1f} / {p[1]:7.1f} |",
                       flush=True)
 
 

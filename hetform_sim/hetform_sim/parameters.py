@@ -24,7 +24,8 @@ from hetform_agent.paths import PathError, make_path
 from hetform_agent.topics import MODES
 from hetform_agent.vehicles import VEHICLE_KINDS, VehicleParameterError, make_vehicle
 
-from .world import COMMAND_TIMEOUT_ACTIONS, LEADER_ID, AgentConfig, EdgeConfig, FaultConfig, LeaderConfig, SensorNoise, WorldConfig
+from .world import (COMMAND_TIMEOUT_ACTIONS, LEADER_ID, AgentConfig, EdgeConfig, FaultConfig, LeaderConfig, SensorNoise,
+                    WorldConfig)
 
 COMMAND_TIMEOUT_PERIODS = 5.0
 """Default ``command_timeout_s`` in control periods: a few missed commands, then the watchdog."""

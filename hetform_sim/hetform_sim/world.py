@@ -618,8 +618,9 @@ class World:
     def weights_in_force(self, agent_id: int) -> dict[int, float]:
         """w_ij renormalised over agent i's edges that are not broken now (Eq. (5)).
 
-        An edge from a silenced (dead) source counts as broken. Loss and delay do not change the weights. With every edge broken the nominal weights are
-        kept, so the formation error still says how far the agent is from its place.
+        An edge from a silenced (dead) source counts as broken. Loss and delay do not change the
+        weights. With every edge broken the nominal weights are kept, so the formation error still
+        says how far the agent is from its place.
 
         :returns: source id -> weight, summing to 1; empty for the leader.
         """

@@ -110,7 +110,8 @@ def test_example1_agent_4_sigkilled_before_the_breaks_agent_10_holds_and_the_oth
     """Process per node: the scenario's stop_agent has the launcher SIGKILL agent 4 at 3 s."""
     scenario = _with_faults(tmp_path, "example1_pentagram", "  - {type: stop_agent, id: 4, at_s: 3.0}\n")
     proc = launch([str(scenario), "--controller-preset", "precise", "--duration", "32", "--topics",
-                   "/sim/ground_truth", "/sim/agent_events", "/agent_9/status", "/agent_10/status"], tmp_path, domain_id)
+                   "/sim/ground_truth", "/sim/agent_events", "/agent_9/status", "/agent_10/status"],
+                  tmp_path, domain_id)
     try:
         out, _ = proc.communicate(timeout=800)
     finally:

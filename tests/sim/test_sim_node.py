@@ -172,7 +172,8 @@ def test_agent_leaving_the_graph_is_given_up_without_waiting_for_the_timeout():
 def test_an_agent_that_recovers_is_waited_for_again():
     commands = {1: robot_command}
     # The actuator watchdog is out of the way here (its own tests are in test_world.py).
-    result = run(chain(0.5, agent_timeout_s=1.0, command_timeout_s=1.0), lambda c: chain_agents(c, commands, agent_1={"silent": (0.1, 0.2)}))
+    result = run(chain(0.5, agent_timeout_s=1.0, command_timeout_s=1.0),
+                 lambda c: chain_agents(c, commands, agent_1={"silent": (0.1, 0.2)}))
     assert result.sim.outcome.exit_code == EXIT_OK and result.sim.unresponsive == {1}
     applied = {round(stamp_seconds(m.header.stamp), 9): tuple(m.vehicles[1].actuators) for m in result.truths}
     # Silent at 0.10 .. 0.19: the 0.09 answer is held. Its 0.20 answer revives it, but may come
@@ -380,8 +381,10 @@ def test_realtime_mode_steps_on_the_wall_clock():
 def test_lockstep_timing_has_every_command_on_time():
     result = run(chain(0.2), recorder=False)
     timing = result.sim.outcome.timing
-    assert (timing.mode, timing.steps, timing.overruns, timing.max_lag_s, timing.kept_up) == ("lockstep", 20, 0, 0.0, True)
-    assert [(a.id, a.on_time, a.late, a.missing) for a in timing.agents] == [(0, 20, 0, 0), (1, 20, 0, 0), (2, 20, 0, 0)]
+    assert (timing.mode, timing.steps, timing.overruns, timing.max_lag_s, timing.kept_up) == (
+        "lockstep", 20, 0, 0.0, True)
+    assert [(a.id, a.on_time, a.late, a.missing) for a in timing.agents] == [
+        (0, 20, 0, 0), (1, 20, 0, 0), (2, 20, 0, 0)]
 
 
 def test_realtime_an_agent_without_fresh_commands_is_silenced_and_rejoins():
