@@ -18,6 +18,12 @@ the feasible trajectory); ``heading_corrector`` (pbar'' interpolated linearly ov
 of ODE (7)); ``accel_lowpass_s`` (low-pass on the neighbours' accelerations, their velocities
 blended complementarily, for noisy sensors).
 
+Guidance (beyond the paper, docs/guidance.md): ``guidance`` ``none`` drives ODE (7) with the fused
+pbar', pbar'' as the paper does; ``los`` drives it with the line-of-sight corrected v_r, a_r of
+:mod:`hetform_agent.guidance` (gains ``los_k_l``, ``los_c_max``, ``los_t_max``, integral
+``los_k_i``, ``los_e_i``, ``los_i_max``), so the heading turns towards the desired point and a
+lateral error closes without the formation turning; z1, z2, (12) and Psi keep the true pbar'.
+
 Modes (FormationStatus.mode): NOMINAL; HYBRID when law (25)'s Remark 3 branch is active;
 DEGRADED when a configured neighbour is not in use (dropped after its link timeout, or never
 heard) and the weights are renormalised; HOLD with no neighbour at all. DEGRADED outranks
@@ -46,6 +52,7 @@ from .acceleration_filter import AccelerationLowPass
 from .disturbance_estimate import DisturbanceEstimate
 from .feedback_transformation import tau1_surge, tau2_yaw
 from .filters import FilteredDerivative
+from .guidance import GUIDANCE_KINDS, GuidanceParameterError, LosGains, LosGuidance, true_motion_state
 from .laws import sat, sliding_variable, u1_remark3, u1_sliding, u2_angular
 from .neighbours import FusionTerm, LinkBook, NeighbourSample, OwnMotion, fuse
 from .paths import wrap_angle
@@ -56,13 +63,19 @@ Vec2 = tuple[float, float]
 REFERENCE_ID = 0
 """Neighbour id of the leader's virtual reference point."""
 LINEAR_LAWS = ("remark3", "paper")
+_LOS_DEFAULTS: dict[str, object] = {"los_k_l": 0.5, "los_c_max": 0.5, "los_t_max": 1.0, "los_k_i": 0.0,
+                                    "los_e_i": 0.1, "los_i_max": 1.0}
+"""The LOS gains of every preset (one set for every scenario, docs/guidance.md)."""
 CONTROLLER_PRESETS: dict[str, dict[str, object]] = {
     "paper": {"switching": "tanh", "disturbance_estimate": False, "estimate_lowpass_s": 0.0,
-              "heading_corrector": False, "accel_lowpass_s": 0.0, "implicit_periods": 1.0},
+              "heading_corrector": False, "accel_lowpass_s": 0.0, "implicit_periods": 1.0,
+              "guidance": "none", **_LOS_DEFAULTS},
     "precise": {"switching": "implicit", "disturbance_estimate": True, "estimate_lowpass_s": 0.0,
-                "heading_corrector": True, "accel_lowpass_s": 0.0, "implicit_periods": 1.0},
+                "heading_corrector": True, "accel_lowpass_s": 0.0, "implicit_periods": 1.0,
+                "guidance": "none", **_LOS_DEFAULTS},
     "robust": {"switching": "implicit", "disturbance_estimate": True, "estimate_lowpass_s": 0.1,
-               "heading_corrector": True, "accel_lowpass_s": 0.1, "implicit_periods": 4.0},
+               "heading_corrector": True, "accel_lowpass_s": 0.1, "implicit_periods": 4.0,
+               "guidance": "none", **_LOS_DEFAULTS},
 }
 """The sampling options of :class:`ControllerConfig` by preset name (see :func:`controller_preset`)."""
 DEFAULT_PRESET = "robust"
@@ -117,6 +130,9 @@ class ControllerConfig:
     estimate_lowpass_s [s] (>= 0, 0 = none), heading_corrector (bool), accel_lowpass_s [s]
     (>= 0, 0 = none), implicit_periods (>= 1, the implicit term's horizon in control periods,
     1 = deadbeat). The defaults are the paper's form (preset ``paper``).
+    Guidance (module docstring): guidance ('none' | 'los'); los_k_l [1/s] > 0, los_c_max [m/s] > 0,
+    los_t_max > 0, los_k_i [1/s] >= 0, los_e_i [m] > 0, los_i_max [m] >= 0
+    (:class:`hetform_agent.guidance.LosGains`).
     """
 
     neighbours: Mapping[int, tuple[float, OffsetLike]]
@@ -141,6 +157,13 @@ class ControllerConfig:
     heading_corrector: bool = False
     accel_lowpass_s: float = 0.0
     implicit_periods: float = 1.0
+    guidance: str = "none"
+    los_k_l: float = 0.5
+    los_c_max: float = 0.5
+    los_t_max: float = 1.0
+    los_k_i: float = 0.0
+    los_e_i: float = 0.1
+    los_i_max: float = 1.0
 
     def __post_init__(self) -> None:
         if not self.neighbours:
@@ -152,7 +175,7 @@ class ControllerConfig:
                 raise ControllerConfigError(f"offset of neighbour {j} has no evaluate(t)")
         numbers = {f.name: getattr(self, f.name) for f in fields(self)
                    if f.name not in ("neighbours", "linear_law", "actuator_min", "actuator_max",
-                                     "derivative_tau_s", "switching") + _FLAGS}
+                                     "derivative_tau_s", "switching", "guidance") + _FLAGS}
         for name, value in numbers.items():
             if isinstance(value, bool) or not isinstance(value, numbers_abc.Real) or not math.isfinite(value):
                 raise ControllerConfigError(f"{name} must be a finite number, got {value!r}")
@@ -175,6 +198,13 @@ class ControllerConfig:
         if self.switching not in SWITCHING_KINDS:
             raise ControllerConfigError(
                 f"switching must be one of {', '.join(SWITCHING_KINDS)}, got {self.switching!r}")
+        if self.guidance not in GUIDANCE_KINDS:
+            raise ControllerConfigError(
+                f"guidance must be one of {', '.join(GUIDANCE_KINDS)}, got {self.guidance!r}")
+        try:
+            self.los_gains
+        except GuidanceParameterError as err:
+            raise ControllerConfigError(str(err)) from None
         if self.derivative_tau_s is not None and not (math.isfinite(self.derivative_tau_s)
                                                       and self.derivative_tau_s >= 0.0):
             raise ControllerConfigError(f"derivative_tau_s must be >= 0, got {self.derivative_tau_s!r}")
@@ -187,6 +217,11 @@ class ControllerConfig:
         if (self.actuator_min is not None and self.actuator_max is not None
                 and any(lo > hi for lo, hi in zip(self.actuator_min, self.actuator_max))):
             raise ControllerConfigError(f"actuator_min {self.actuator_min} exceeds actuator_max {self.actuator_max}")
+
+    @property
+    def los_gains(self) -> LosGains:
+        """The LOS gains (used when guidance is 'los')."""
+        return LosGains(self.los_k_l, self.los_c_max, self.los_t_max, self.los_k_i, self.los_e_i, self.los_i_max)
 
     @property
     def filter_tau_s(self) -> float:
@@ -244,6 +279,7 @@ class FormationController:
         self._estimates = ((DisturbanceEstimate(config.estimate_lowpass_s),
                             DisturbanceEstimate(config.estimate_lowpass_s))
                            if config.disturbance_estimate else None)
+        self._guidance = LosGuidance(config.los_gains) if config.guidance == "los" else None
         self._heading_live = False
         self._t: float | None = None
 
@@ -288,9 +324,22 @@ class FormationController:
             d, d_dot, d_ddot = offset.evaluate(own.t)
             terms.append(FusionTerm(weight, sample, d, d_dot, d_ddot))
         fusion = fuse(own.heading, terms)
+        c, s_h = math.cos(own.heading), math.sin(own.heading)
+        e_x, e_y = fusion.e_b
+        e_world = (c * e_x - s_h * e_y, s_h * e_x + c * e_y)
         estimates = self._estimates
+        guidance = self._guidance
+        if not self._heading_live and guidance is not None:
+            guidance.reset()
+        if guidance is not None:
+            p_dot = (c * own.v_x - s_h * own.v_y, s_h * own.v_x + c * own.v_y)
+            los = guidance.correct(h, fusion.pbar_dot, fusion.pbar_ddot, e_world,
+                                   (p_dot[0] - fusion.pbar_dot[0], p_dot[1] - fusion.pbar_dot[1]))
+            drive_dot, drive_ddot = los.v_r, los.a_r
+        else:
+            drive_dot, drive_ddot = fusion.pbar_dot, fusion.pbar_ddot
         if not self._heading_live:
-            heading = self._heading.initialise(fusion.pbar_dot, fusion.pbar_ddot, own.heading)
+            heading = self._heading.initialise(drive_dot, drive_ddot, own.heading)
             self._psi_rate = FilteredDerivative(cfg.filter_tau_s)
             if estimates is not None:
                 for estimate in estimates:
@@ -303,7 +352,9 @@ class FormationController:
                 if estimates is not None:
                     for estimate in estimates:
                         estimate.hold()
-            heading = self._heading.advance(h, fusion.pbar_dot, fusion.pbar_ddot, continuous=not links.changed)
+            heading = self._heading.advance(h, drive_dot, drive_ddot, continuous=not links.changed)
+        if guidance is not None:
+            heading = true_motion_state(heading, fusion.pbar_dot, fusion.pbar_ddot)
 
         lam = cfg.lambda_
         period = cfg.control_period_s
@@ -333,9 +384,7 @@ class FormationController:
             mode = Mode.DEGRADED
         else:
             mode = Mode.HYBRID if hybrid else Mode.NOMINAL
-        c, s_h = math.cos(own.heading), math.sin(own.heading)
-        e_x, e_y = fusion.e_b
-        formation_error = (c * e_x - s_h * e_y, s_h * e_x + c * e_y, wrap_angle(own.heading - heading.thetabar))
+        formation_error = (*e_world, wrap_angle(own.heading - heading.thetabar))
         out = self._output(tau1, tau2, formation_error, (z1, z2, z3), s, mode, fusion.neighbours,
                            fusion.weights, links.rejected, heading.thetabar, heading.omegabar)
         if estimates is not None:

@@ -297,9 +297,18 @@ _PARAMETERS: tuple[tuple[str, Parameter.Type, Any, str], ...] = (
      "low-pass on the neighbours' accelerations [s], 0 = none; unset: the preset's"),
     ("controller.implicit_periods", _T.DOUBLE, None,
      "horizon of the implicit term in control periods, >= 1 (1: deadbeat); unset: the preset's"),
+    ("controller.guidance", _T.STRING, None,
+     "'none' (ODE (7) on pbar', the paper's) or 'los' (line-of-sight corrected); unset: the preset's"),
+    ("controller.los_k_l", _T.DOUBLE, None, "LOS lateral gain k_l > 0 [1/s]; unset: the preset's"),
+    ("controller.los_c_max", _T.DOUBLE, None, "LOS largest lateral correction c_max > 0 [m/s]; unset: the preset's"),
+    ("controller.los_t_max", _T.DOUBLE, None, "LOS tangent of the largest LOS angle t_max > 0; unset: the preset's"),
+    ("controller.los_k_i", _T.DOUBLE, None, "LOS integral gain k_i >= 0 [1/s], 0 = none; unset: the preset's"),
+    ("controller.los_e_i", _T.DOUBLE, None, "LOS integrand gate e_I > 0 [m]; unset: the preset's"),
+    ("controller.los_i_max", _T.DOUBLE, None, "LOS bound on |k_i I| >= 0 [m]; unset: the preset's"),
 )
 _CONTROLLER_OPTIONS = ("switching", "disturbance_estimate", "estimate_lowpass_s", "heading_corrector",
-                       "accel_lowpass_s", "implicit_periods")
+                       "accel_lowpass_s", "implicit_periods", "guidance", "los_k_l", "los_c_max", "los_t_max",
+                       "los_k_i", "los_e_i", "los_i_max")
 """ControllerConfig fields set by ``controller.preset`` and overridable one by one as ``controller.<field>``."""
 _PATH_PARAMETERS: tuple[tuple[str, Parameter.Type, Any, str], ...] = (
     ("path.type", _T.STRING, "expression", "leader reference path: 'expression' or 'waypoints'"),

@@ -144,6 +144,8 @@ def simulator_parameters(scenario: Scenario, participants: Sequence[str] | None 
         params.update(_vehicle(prefix, scenario.vehicle(vehicle)))
         params[f"{prefix}initial_pose"] = [float(v) for v in pose]
         params[f"{prefix}disturbance"] = list(disturbance.texts)
+        if disturbance.current_mps2:
+            params[f"{prefix}current_mps2"] = float(disturbance.current_mps2)
         params.update(_noise(prefix, noise))
     edges = scenario.edges()
     links = [f for f in scenario.faults if f.kind in _SIM_FAULT_KINDS]

@@ -23,6 +23,7 @@ from typing import Any, Callable, Iterable, Literal
 import yaml
 
 from hetform_agent.controller import CONTROLLER_PRESETS, DEFAULT_PRESET, controller_preset
+from hetform_agent.guidance import GUIDANCE_KINDS
 from hetform_agent.expression import Expression, ExpressionError, format_number
 from hetform_agent.offsets import linear_offset_texts, rotating_offset_texts
 from hetform_agent.paths import PathError, WaypointPath, circle_path, line_path, make_path, sine_path
@@ -55,9 +56,15 @@ DEFAULT_GAINS = {"lambda": -1.0, "k1": 3.0, "k2": 3.0, "c": 3.0, "omega_min": 0.
 """Gains used where a scenario gives none; phi is rate-aware (see :func:`default_phi`)."""
 GAIN_KEYS = ("lambda", "k1", "k2", "c", "phi", "omega_min")
 DISTURBANCE_KEYS = ("delta_x", "delta_y", "delta_omega")
+CURRENT_KEY = "current_mps2"
+"""``disturbance:`` key of a constant current: a sway force per unit mass on vessels [m/s^2]."""
+LOS_KEYS = ("los_k_l", "los_c_max", "los_t_max", "los_k_i", "los_e_i", "los_i_max")
+"""``controller:`` gains of the LOS guidance (docs/guidance.md)."""
+_LOS_POSITIVE_KEYS = ("los_k_l", "los_c_max", "los_t_max", "los_e_i")
 CONTROLLER_OPTION_KEYS = ("switching", "disturbance_estimate", "estimate_lowpass_s", "heading_corrector",
-                          "accel_lowpass_s", "implicit_periods")
-"""``controller:`` keys besides ``preset``: the sampling options of design-notes section 7."""
+                          "accel_lowpass_s", "implicit_periods", "guidance") + LOS_KEYS
+"""``controller:`` keys besides ``preset``: the sampling options of design-notes section 7 and the
+guidance (docs/guidance.md)."""
 NOISE_KEYS = ("heading_rad", "velocity_mps", "yaw_rate_rad_s", "acceleration_mps2", "yaw_acceleration_rad_s2",
               "relative_position_m", "relative_heading_rad")
 """``noise:`` keys besides ``preset``: standard deviations of :class:`hetform_sim.world.SensorNoise`."""
@@ -153,11 +160,13 @@ class Gains:
 
 @dataclass(frozen=True)
 class Disturbance:
-    """delta_x, delta_y, delta_omega of model (1) as expression texts in t."""
+    """delta_x, delta_y, delta_omega of model (1) as expression texts in t, and a constant
+    current: ``current_mps2`` added to a vessel's delta_y (robots and PVTOL ignore it)."""
 
     delta_x: str
     delta_y: str
     delta_omega: str
+    current_mps2: float = 0.0
 
     @property
     def texts(self) -> tuple[str, str, str]:
@@ -804,7 +813,7 @@ class _Parser:
                      values["omega_min"]), frozenset(given)
 
     def disturbance(self, value: object, where: str, base: Disturbance) -> Disturbance:
-        m = self.mapping(value, where, optional=DISTURBANCE_KEYS)
+        m = self.mapping(value, where, optional=DISTURBANCE_KEYS + (CURRENT_KEY,))
         if m is None:
             return base
         texts = dict(zip(DISTURBANCE_KEYS, base.texts))
@@ -813,7 +822,12 @@ class _Parser:
                 text = self.expression(m[key], f"{where}.{key}")
                 if text is not None:
                     texts[key] = text
-        return Disturbance(texts["delta_x"], texts["delta_y"], texts["delta_omega"])
+        current = base.current_mps2
+        if CURRENT_KEY in m:
+            number = self.number(m[CURRENT_KEY], f"{where}.{CURRENT_KEY}")
+            if number is not None:
+                current = number
+        return Disturbance(texts["delta_x"], texts["delta_y"], texts["delta_omega"], current)
 
     def controller_keys(self, value: object, where: str) -> dict[str, Any]:
         """The valid keys of a ``controller:`` section (merged over the enclosing one by the caller)."""
@@ -832,6 +846,14 @@ class _Parser:
                     given[key] = item
                 else:
                     self.error(at, f"must be true or false, got {_show(item)}")
+            elif key == "guidance":
+                choice = self.string(item, at, GUIDANCE_KINDS)
+                if choice is not None:
+                    given[key] = choice
+            elif key in _LOS_POSITIVE_KEYS:
+                number = self.number(item, at, positive=True)
+                if number is not None:
+                    given[key] = number
             elif key == "implicit_periods":
                 number = self.number(item, at)
                 if number is not None and number < 1.0:

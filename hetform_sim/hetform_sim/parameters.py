@@ -218,7 +218,7 @@ def _agent(read: _Reader, agent_id: int) -> AgentConfig:
     noise = SensorNoise(**{f.name: read.number(f"{prefix}.noise.{f.name}", 0.0) for f in fields(SensorNoise)})
     return AgentConfig(agent_id, vehicle, (pose[0], pose[1], pose[2]), (disturbance[0], disturbance[1], disturbance[2]),
                        _limits(read, f"{prefix}.limits.actuator_min"), _limits(read, f"{prefix}.limits.actuator_max"),
-                       noise)
+                       noise, read.number(f"{prefix}.current_mps2", 0.0))
 
 
 def _columns(read: _Reader, group: str, columns: dict[str, Callable[[str], tuple]]) -> list[tuple]:

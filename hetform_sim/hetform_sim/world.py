@@ -115,6 +115,8 @@ class AgentConfig:
     :param actuator_min: lower limits of the physical inputs (``vehicle.actuator_names``), or None.
     :param actuator_max: upper limits, or None.
     :param noise: the noise on its measurements (none by default).
+    :param current_mps2: a constant current: a sway force per unit mass added to delta_y of a
+        vessel [m/s^2]; robots (no sway but d * delta_omega) and the PVTOL (not in water) ignore it.
     """
 
     id: int
@@ -124,6 +126,25 @@ class AgentConfig:
     actuator_min: tuple[float, float] | None = None
     actuator_max: tuple[float, float] | None = None
     noise: SensorNoise = NO_NOISE
+    current_mps2: float = 0.0
+
+
+CURRENT_KINDS = ("vessel_diagonal", "vessel_coupled")
+"""Vehicle kinds a current acts on (:attr:`AgentConfig.current_mps2`)."""
+
+
+def with_current(disturbance: DisturbanceFn, current_mps2: float) -> DisturbanceFn:
+    """The disturbance with a constant sway term added to delta_y (a current on a vessel).
+
+    :param disturbance: t -> (delta_x, delta_y, delta_omega).
+    :param current_mps2: the added delta_y [m/s^2].
+    :returns: t -> (delta_x, delta_y + current_mps2, delta_omega).
+    """
+    def disturbed(t: float) -> tuple[float, float, float]:
+        d_x, d_y, d_omega = disturbance(t)
+        return d_x, d_y + current_mps2, d_omega
+
+    return disturbed
 
 
 @dataclass(frozen=True)
@@ -308,7 +329,8 @@ class _Plant:
         self.vehicle = config.vehicle
         x, y, theta = config.initial_pose
         self.state: State = (float(x), float(y), float(theta), 0.0, 0.0, 0.0)
-        self.disturbance = disturbance
+        current = config.current_mps2 if config.vehicle.kind in CURRENT_KINDS else 0.0
+        self.disturbance = with_current(disturbance, current) if current else disturbance
         self.actuator_min = config.actuator_min
         self.actuator_max = config.actuator_max
         self.command: tuple[float, float] = (0.0, 0.0)
@@ -639,6 +661,7 @@ def _validate(config: WorldConfig) -> None:
             raise WorldConfigError(f"agent {agent.id}: initial_pose must be [x, y, theta]")
         for value in agent.initial_pose:
             finite(value, f"agent {agent.id}: initial_pose")
+        finite(agent.current_mps2, f"agent {agent.id}: current_mps2")
         if len(agent.disturbance) != 3:
             raise WorldConfigError(
                 f"agent {agent.id}: disturbance must be 3 expressions (delta_x, delta_y, delta_omega)")
