@@ -23,6 +23,8 @@ pbar', pbar'' as the paper does; ``los`` drives it with the line-of-sight correc
 :mod:`hetform_agent.guidance` (gains ``los_k_l``, ``los_c_max``, ``los_t_max``, integral
 ``los_k_i``, ``los_e_i``, ``los_i_max``), so the heading turns towards the desired point and a
 lateral error closes without the formation turning; z1, z2, (12) and Psi keep the true pbar'.
+It acts on the kinds with a first-order ODE (7) (diagonal vessel, robot) only; the coupled vessel
+and the PVTOL keep the paper's ODE (7) under ``los`` (``hetform check`` warns).
 
 Modes (FormationStatus.mode): NOMINAL; HYBRID when law (25)'s Remark 3 branch is active;
 DEGRADED when a configured neighbour is not in use (dropped after its link timeout, or never
@@ -279,7 +281,10 @@ class FormationController:
         self._estimates = ((DisturbanceEstimate(config.estimate_lowpass_s),
                             DisturbanceEstimate(config.estimate_lowpass_s))
                            if config.disturbance_estimate else None)
-        self._guidance = LosGuidance(config.los_gains) if config.guidance == "los" else None
+        # The second-order ODE (7) (coupled vessel, PVTOL) amplifies c' by a_omega / a_y and loses
+        # the heading (docs/guidance.md): those kinds keep the paper's pbar'.
+        self._guidance = (LosGuidance(config.los_gains) if config.guidance == "los" and self._heading.order == 1
+                          else None)
         self._heading_live = False
         self._t: float | None = None
 
