@@ -15,12 +15,15 @@ Variants (the scenario's ``controller:`` section): the presets ``paper`` (tanh(.
 rate-aware: 0.05 at 100 Hz, 0.10 at 50 Hz), ``precise`` (deadbeat implicit switching + disturbance
 estimate + heading corrector) and ``robust`` (``precise`` with the neighbours' acceleration low-pass,
 a low-passed estimate and a 4-period implicit horizon); under noise also ``paper`` and ``precise``
-with only the acceleration low-pass (``+lp``, accel_lowpass_s = LOWPASS_S).
+with only the acceleration low-pass (``+lp``, accel_lowpass_s = LOWPASS_S). Each variant runs
+under every ``--guidance`` (the ``guidance`` column, docs/guidance.md): ``none`` (the paper's
+ODE (7)) and ``los`` (line-of-sight corrected).
 
     PYTHONPATH=hetform_agent:hetform_sim:hetform_bringup .venv/bin/python bench/accuracy.py \\
-        [--scenarios example1_pentagram] [--rates 100] [--noise none realistic] [--variants paper precise]
+        [--scenarios example1_pentagram] [--rates 100] [--noise none realistic] [--variants paper precise] \\
+        [--guidance none los] [--current 0.1]
 
-A full table is 32 runs: about 5 minutes on an idle 2-core machine, far more on a busy one.
+A full table is 84 runs: about 15 minutes on an idle 2-core machine, far more on a busy one.
 """
 from __future__ import annotations
 
@@ -35,7 +38,8 @@ import yaml
 from hetform_bringup.plain_loop import RunResult, run_scenario
 from hetform_bringup.scenario import Scenario, loads, resolve
 
-SCENARIOS = ("example1_pentagram", "example2_triangle")
+SCENARIOS = ("example1_pentagram", "example2_triangle", "line_abreast")
+GUIDANCES = ("none", "los")
 RATES_HZ = (100.0, 50.0)
 NOISES = ("none", "realistic")
 REPORT_TIMES_S = (25.0, 30.0, 45.0, 60.0)
@@ -45,10 +49,11 @@ LOWPASS_S = 0.1
 """Time constant of the neighbours' acceleration low-pass in the ``+lp`` variants [s]."""
 
 
-def controller_section(variant: str) -> dict[str, Any]:
-    """The scenario's ``controller:`` section of a variant: a preset name, optionally with ``+lp``."""
+def controller_section(variant: str, guidance: str) -> dict[str, Any]:
+    """The scenario's ``controller:`` section of a variant (a preset name, optionally with ``+lp``)
+    under a guidance."""
     preset, _, extra = variant.partition("+")
-    section: dict[str, Any] = {"preset": preset}
+    section: dict[str, Any] = {"preset": preset, "guidance": guidance}
     if extra == "lp":
         section["accel_lowpass_s"] = LOWPASS_S
     elif extra:
@@ -56,16 +61,20 @@ def controller_section(variant: str) -> dict[str, Any]:
     return section
 
 
-def scenario_variant(name: str, rate_hz: float, variant: str, noise: str) -> Scenario:
-    """A shipped scenario at another control rate, with a controller variant and a noise preset.
+def scenario_variant(name: str, rate_hz: float, variant: str, noise: str, guidance: str = "none",
+                     current_mps2: float = 0.0) -> Scenario:
+    """A shipped scenario at another control rate, with a controller variant, a guidance, a noise
+    preset and a constant current on the vessels (``disturbance.current_mps2``, 0 = the scenario's).
 
     It is re-validated from YAML, so every rate-aware default (phi, link_timeout_s) follows the rate,
     and it runs through the same scenario -> parameters -> node/simulator parsing as ``hetform run``.
     """
     document = yaml.safe_load(resolve(name).read_text(encoding="utf-8"))
     document.setdefault("timing", {})["control_rate_hz"] = float(rate_hz)
-    document["controller"] = controller_section(variant)
+    document["controller"] = controller_section(variant, guidance)
     document["noise"] = {"preset": noise}
+    if current_mps2:
+        document.setdefault("disturbance", {})["current_mps2"] = float(current_mps2)
     return loads(yaml.safe_dump(document), source=f"{name}@{rate_hz:g}Hz", name=name)
 
 
@@ -118,10 +127,13 @@ def main() -> None:
     parser.add_argument("--noise", nargs="+", default=list(NOISES), choices=NOISES)
     parser.add_argument("--variants", nargs="+", default=None,
                         help="controller variants (default: paper precise robust, and the +lp ones under noise)")
+    parser.add_argument("--guidance", nargs="+", default=list(GUIDANCES), choices=GUIDANCES)
+    parser.add_argument("--current", type=float, default=0.0,
+                        help="constant current on every vessel, disturbance.current_mps2 [m/s^2]")
     parser.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: the scenario's)")
     parser.add_argument("--per-agent", action="store_true", help="also print the window RMS per follower [mm]")
     args = parser.parse_args()
-    header = (f"{'scenario':<19} {'Hz':>4} {'noise':<9} {'variant':<11} "
+    header = (f"{'scenario':<19} {'Hz':>4} {'noise':<9} {'variant':<11} {'guidance':<8} "
               + " ".join(f"{f'@{at:g}s':>8}" for at in REPORT_TIMES_S)
               + f" {'win RMS':>8} {'win max':>8} {'t<0.1m':>7} {'t<1cm':>7} {'wall':>6}")
     print("RMS formation error over followers [m], from the ground truth; window = last 5 s; settling [s]")
@@ -133,13 +145,13 @@ def main() -> None:
             for noise in args.noise:
                 variants = args.variants or (["paper", "precise", "robust"] if noise == "none"
                                              else ["paper", "precise", "paper+lp", "precise+lp", "robust"])
-                for variant in variants:
-                    scenario = scenario_variant(name, rate, variant, noise)
+                for variant, guidance in ((v, g) for v in variants for g in args.guidance):
+                    scenario = scenario_variant(name, rate, variant, noise, guidance, args.current)
                     duration = args.duration or scenario.timing.duration_s
                     result = run_scenario(scenario, duration_s=duration)
                     t, errors = result.t, follower_errors(result)
                     values = metrics(t, errors, duration)
-                    line = (f"{name:<19} {rate:>4g} {noise:<9} {variant:<11} "
+                    line = (f"{name:<19} {rate:>4g} {noise:<9} {variant:<11} {guidance:<8} "
                             + " ".join(f"{_fmt(values[f'{at:g}s']):>8}" for at in REPORT_TIMES_S)
                             + f" {_fmt(values['window']):>8} {_fmt(values['max']):>8}"
                             + f" {_fmt(values['settle0.1'], digits=2):>7} {_fmt(values['settle0.01'], digits=2):>7}"
@@ -150,7 +162,7 @@ def main() -> None:
                     sys.stdout.flush()
                     if args.per_agent and not result.diverged:
                         followers = tuple(int(i) for i in result.ids[result.followers])
-                        details.append(f"{name} {rate:g}Hz {noise} {variant}: "
+                        details.append(f"{name} {rate:g}Hz {noise} {variant} {guidance}: "
                                        + per_agent(followers, t, errors, duration))
     if details:
         print("\nwindow RMS per follower [mm]")

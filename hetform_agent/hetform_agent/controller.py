@@ -24,7 +24,7 @@ pbar', pbar'' as the paper does; ``los`` drives it with the line-of-sight correc
 ``los_k_i``, ``los_e_i``, ``los_i_max``), so the heading turns towards the desired point and a
 lateral error closes without the formation turning; z1, z2, (12) and Psi keep the true pbar'.
 It acts on the kinds with a first-order ODE (7) (diagonal vessel, robot) only; the coupled vessel
-and the PVTOL keep the paper's ODE (7) under ``los`` (``hetform check`` warns).
+and the PVTOL keep the paper's ODE (7) under ``los`` (:func:`hetform_agent.guidance.acts_on`).
 
 Modes (FormationStatus.mode): NOMINAL; HYBRID when law (25)'s Remark 3 branch is active;
 DEGRADED when a configured neighbour is not in use (dropped after its link timeout, or never
@@ -54,7 +54,7 @@ from .acceleration_filter import AccelerationLowPass
 from .disturbance_estimate import DisturbanceEstimate
 from .feedback_transformation import tau1_surge, tau2_yaw
 from .filters import FilteredDerivative
-from .guidance import GUIDANCE_KINDS, GuidanceParameterError, LosGains, LosGuidance, true_motion_state
+from .guidance import GUIDANCE_KINDS, GuidanceParameterError, LosGains, LosGuidance, acts_on, true_motion_state
 from .laws import sat, sliding_variable, u1_remark3, u1_sliding, u2_angular
 from .neighbours import FusionTerm, LinkBook, NeighbourSample, OwnMotion, fuse
 from .paths import wrap_angle
@@ -74,10 +74,10 @@ CONTROLLER_PRESETS: dict[str, dict[str, object]] = {
               "guidance": "none", **_LOS_DEFAULTS},
     "precise": {"switching": "implicit", "disturbance_estimate": True, "estimate_lowpass_s": 0.0,
                 "heading_corrector": True, "accel_lowpass_s": 0.0, "implicit_periods": 1.0,
-                "guidance": "none", **_LOS_DEFAULTS},
+                "guidance": "los", **_LOS_DEFAULTS},
     "robust": {"switching": "implicit", "disturbance_estimate": True, "estimate_lowpass_s": 0.1,
                "heading_corrector": True, "accel_lowpass_s": 0.1, "implicit_periods": 4.0,
-               "guidance": "none", **_LOS_DEFAULTS},
+               "guidance": "los", **_LOS_DEFAULTS},
 }
 """The sampling options of :class:`ControllerConfig` by preset name (see :func:`controller_preset`)."""
 DEFAULT_PRESET = "robust"
@@ -281,9 +281,7 @@ class FormationController:
         self._estimates = ((DisturbanceEstimate(config.estimate_lowpass_s),
                             DisturbanceEstimate(config.estimate_lowpass_s))
                            if config.disturbance_estimate else None)
-        # The second-order ODE (7) (coupled vessel, PVTOL) amplifies c' by a_omega / a_y and loses
-        # the heading (docs/guidance.md): those kinds keep the paper's pbar'.
-        self._guidance = (LosGuidance(config.los_gains) if config.guidance == "los" and self._heading.order == 1
+        self._guidance = (LosGuidance(config.los_gains) if config.guidance == "los" and acts_on(vehicle)
                           else None)
         self._heading_live = False
         self._t: float | None = None

@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass
 
 from .feasible_heading import HeadingState, body_components
+from .vehicles import Vehicle
 
 Vec2 = tuple[float, float]
 GUIDANCE_KINDS = ("none", "los")
@@ -30,6 +31,19 @@ GUIDANCE_KINDS = ("none", "los")
 _REST_SPEED_MPS = 1e-3
 """Below this desired speed pbar' gives no direction: no correction (the feasible heading's own
 threshold for a direction, ``feasible_heading._TINY_MOTION``)."""
+
+
+def acts_on(vehicle: Vehicle) -> bool:
+    """Whether ``guidance: los`` corrects this vehicle: the kinds with a first-order ODE (7).
+
+    The diagonal vessel (a_y = 0) and the robot are; the coupled vessel and the PVTOL (second-order
+    ODE (7)) are not: their ODE amplifies c' by a_omega / a_y and loses the heading (measured in
+    docs/guidance.md), so they keep the paper's ODE (7) under ``los``.
+
+    :param vehicle: the own vehicle model.
+    :returns: True for the kinds LOS guidance acts on.
+    """
+    return vehicle.nonholonomic_lever is not None or vehicle.a_y == 0.0
 
 
 class GuidanceParameterError(ValueError):
@@ -216,5 +230,5 @@ def true_motion_state(corrected: HeadingState, pbar_dot: Vec2, pbar_ddot: Vec2) 
                         a_x + omega * vbar_y, a_y - omega * vbar_x)
 
 
-__all__ = ["GUIDANCE_KINDS", "GuidanceParameterError", "LosCorrection", "LosGains", "LosGuidance",
+__all__ = ["GUIDANCE_KINDS", "acts_on", "GuidanceParameterError", "LosCorrection", "LosGains", "LosGuidance",
            "correction_limit", "integrand", "lateral_speed", "los_correction", "true_motion_state"]

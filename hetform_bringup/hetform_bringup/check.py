@@ -11,7 +11,8 @@ On top of the schema (:mod:`hetform_bringup.scenario`) this checks
 - every expression finite over the run (offsets with two derivatives, paths with three),
   disturbances within their declared bounds (Eq. (2)), faults that cut agents off;
 - excitation: a follower whose desired motion never turns has omegabar = 0, where z2 is not
-  controlled (Remark 3) and Lemma 3's persistent excitation fails, so its lateral error stays.
+  controlled (Remark 3) and Lemma 3's persistent excitation fails, so its lateral error stays,
+  unless LOS guidance corrects it (``guidance: los`` on a kind it acts on, docs/guidance.md).
 Every problem is one line; errors make ``hetform check`` exit 1, warnings do not.
 """
 from __future__ import annotations
@@ -25,6 +26,7 @@ from typing import Iterable
 import numpy as np
 
 from hetform_agent.expression import Expression, ExpressionError, format_number
+from hetform_agent.guidance import acts_on
 
 from .scenario import (
     LEADER_ID,
@@ -484,15 +486,19 @@ def nominal_turn_rates(scenario: Scenario, times: np.ndarray) -> dict[int, np.nd
 
 
 def excitation_problems(scenario: Scenario) -> list[Problem]:
-    """Followers whose desired motion never turns (a straight path with constant or linear offsets)."""
+    """Followers whose desired motion never turns (a straight path with constant or linear offsets)
+    and whose controller has no LOS guidance that acts on their kind."""
+    guided = {a.id for a in scenario.agents if a.controller.options()["guidance"] == "los"
+              and acts_on(scenario.vehicle(a.vehicle).model)}
     still = [i for i, omega in nominal_turn_rates(scenario, _times(scenario)).items()
-             if float(np.max(np.abs(omega))) < TURN_RATE_FLOOR_RAD_S]
+             if float(np.max(np.abs(omega))) < TURN_RATE_FLOOR_RAD_S and i not in guided]
     if not still:
         return []
     return [Problem("warning", "agents", f"the desired motion of {_agents_text(still)} never turns"
                     " (omegabar = 0 over the run), so a lateral formation error is not corrected:"
                     " z2 needs omega != 0 (Theorem 1, Remark 3) and a persistently exciting omegabar"
-                    " (Lemma 3)")]
+                    " (Lemma 3); controller guidance: los corrects it on diagonal vessels and robots"
+                    " (docs/guidance.md)")]
 
 
 # ---------------------------------------------------------------------------------------------

@@ -38,7 +38,8 @@ def problems(text: str) -> list[str]:
 
 
 SHIPPED_WARNINGS = {
-    "quickstart": ["agents: warning: the desired motion of agents 1-2 never turns"],
+    "quickstart": [],
+    "line_abreast": ["disturbance.delta_omega: warning: |delta_omega| reaches 0.8951 > bounds.delta_omega = 0.75"],
     "example1_pentagram": ["disturbance.delta_omega: warning: |delta_omega| reaches 0.8951 > bounds.delta_omega = 0.75"],
     "example2_triangle": ["disturbance.delta_omega: warning: |delta_omega| reaches 0.8951 > bounds.delta_omega = 0.75"],
     "example2_pvtol_leader": ["leader.vehicle: warning: a PVTOL leader is expected to struggle",
@@ -54,7 +55,8 @@ def test_shipped_scenarios_pass_with_only_their_known_warnings(name):
     assert len(lines) == len(SHIPPED_WARNINGS[name])
     for line, start in zip(lines, SHIPPED_WARNINGS[name]):
         assert line.startswith(f"{name}.yaml: {start}")
-    assert report.summary() == f"{name}.yaml: ok ({len(lines)} warning{'s' if len(lines) > 1 else ''})"
+    count = f" ({len(lines)} warning{'s' if len(lines) > 1 else ''})" if lines else ""
+    assert report.summary() == f"{name}.yaml: ok{count}"
 
 
 def test_the_corpus_has_at_least_25_files_each_with_an_expectation():
@@ -225,10 +227,22 @@ def test_path_expressions_need_three_finite_derivatives():
 ])
 def test_followers_whose_desired_motion_never_turns_are_warned(path, offset, still):
     text = MINIMAL.replace("path: {type: sine}", f"path: {path}").replace("offset: [-2.0, 1.0]", f"offset: {offset}")
-    warned = [line for line in problems(text) if "never turns" in line]
+    warned = [line for line in problems(text + "controller: {guidance: none}\n") if "never turns" in line]
     assert bool(warned) is still
     if still:
         assert warned[0].startswith("t.yaml: agents: warning: the desired motion of agents 1-2 never turns")
+        assert warned[0].endswith("controller guidance: los corrects it on diagonal vessels and robots"
+                                  " (docs/guidance.md)")
+
+
+def test_los_guidance_lifts_the_straight_line_warning_where_it_acts():
+    line = MINIMAL.replace("path: {type: sine}", "path: {type: line, speed_mps: 1}")
+    assert not [line for line in problems(line + "controller: {guidance: los}\n") if "never turns" in line]
+    # On a coupled vessel LOS does not act (second-order ODE (7)): still warned, for that agent only.
+    coupled = line.replace("vessel: {kind: vessel_diagonal, parameters: eq29}",
+                           "vessel: {kind: vessel_coupled, parameters: cybership2}")
+    warned = [line for line in problems(coupled + "controller: {guidance: los}\n") if "never turns" in line]
+    assert len(warned) == 1 and warned[0].startswith("t.yaml: agents: warning: the desired motion of agent 1 never")
 
 
 def test_nominal_turn_rate_on_a_circle_equals_its_rate():
@@ -279,7 +293,7 @@ def test_load_checked_raises_on_check_errors_and_keeps_warnings(tmp_path):
     with pytest.raises(S.ScenarioError) as info:
         C.load_checked(bad)
     assert info.value.lines() == ["bad.yaml: gains.lambda: lambda = 2 must be negative (Eq. (8), Lemma 1); affects agents 1-2"]
-    sc = C.load_checked(S.resolve("quickstart"))
+    sc = C.load_checked(S.resolve("line_abreast"))
     assert [p.level for p in sc.warnings] == ["warning"]
 
 
@@ -301,7 +315,7 @@ def test_cli_version_list_and_check_exit_codes(capsys):
     assert "Paper Example 1" in capsys.readouterr().out
     assert cli.main(["check", "quickstart", "example1_pentagram"]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert "quickstart.yaml: ok (1 warning)" in out and "example1_pentagram.yaml: ok (1 warning)" in out
+    assert "quickstart.yaml: ok" in out and "example1_pentagram.yaml: ok (1 warning)" in out
     assert cli.main(["check", "quickstart", "no_such_scenario"]) == 1
     assert capsys.readouterr().out.splitlines()[-1].startswith("no_such_scenario: no such file, nor a shipped scenario")
 

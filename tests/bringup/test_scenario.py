@@ -58,7 +58,8 @@ def nominal_positions(sc: S.Scenario, leader_xy: tuple[float, float], t: float) 
 
 def test_the_four_shipped_scenarios_load():
     shipped = S.shipped_scenarios()
-    assert set(shipped) == {"example1_pentagram", "example2_triangle", "example2_pvtol_leader", "quickstart"}
+    assert set(shipped) == {"example1_pentagram", "example2_triangle", "example2_pvtol_leader", "quickstart",
+                            "line_abreast"}
     for name, path in shipped.items():
         sc = S.load(path)
         assert sc.name == name and sc.description
@@ -139,15 +140,20 @@ def test_example2_variants_differ_only_in_the_leader():
     assert pvtol.leader.disturbance == pvtol.disturbance and pvtol.leader.gains.k1 == 5.0
 
 
-def test_quickstart_is_small_short_and_starts_near_its_formation():
+def test_quickstart_is_small_short_and_starts_near_its_formation_but_off_its_lateral_lines():
     sc = S.load(S.resolve("quickstart"))
     assert sc.leader.type == "virtual" and sc.leader.path.form == "line"
     assert [sc.vehicle_of(a.id).parameter_set for a in sc.agents] == ["eq29", "eq31"]
     assert all(n.offset.form == "constant" for _, _, n in sc.edges())
-    assert sc.timing.duration_s < 10.0
+    assert sc.timing.duration_s <= 12.0
     slots = nominal_positions(sc, (0.0, 0.0), 0.0)
     for a in sc.agents:
-        assert math.dist(a.initial_pose[:2], slots[a.id]) < 0.5
+        assert math.dist(a.initial_pose[:2], slots[a.id]) < 1.5
+    # Lateral (y) error against each neighbour's start, which only the LOS guidance closes.
+    vessel, robot = sc.agents
+    assert abs(vessel.initial_pose[1] - 1.5) == pytest.approx(0.5)
+    assert abs(robot.initial_pose[1] - (vessel.initial_pose[1] - 3.0)) == pytest.approx(0.6)
+    assert all(a.controller.options()["guidance"] == "los" for a in sc.agents)
 
 
 # ---------------------------------------------------------------------------------------------

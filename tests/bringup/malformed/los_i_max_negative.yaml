@@ -1,0 +1,12 @@
+# expect: controller.los_i_max: must not be negative, got -0.5
+vehicles:
+  vessel: {kind: vessel_diagonal, parameters: eq29}
+  robot: {kind: diff_drive, parameters: eq31}
+leader:
+  type: virtual
+  path: {type: sine}
+agents:
+  - {id: 1, vehicle: vessel, initial_pose: [-2.0, 1.0, 0.0], neighbors: [{id: 0, offset: [-2.0, 1.0]}]}
+  - {id: 2, vehicle: robot, initial_pose: [-2.0, -1.0, 0.0], neighbors: [{id: 1, offset: [0.0, -2.0]}]}
+timing: {duration_s: 5.0}
+controller: {guidance: los, los_i_max: -0.5}
