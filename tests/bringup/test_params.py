@@ -259,3 +259,23 @@ def test_the_simulator_reader_accepts_the_file(tmp_path):
     assert [(f.kind, f.start_s, f.end_s, f.value) for f in world.faults] == [
         ("break", 1.0, 2.0, 0.0), ("loss", 0.0, -1.0, 0.25), ("delay", 3.0, -1.0, 0.02)]
     assert world.seed == 7 and world.leader.type == "vehicle"
+
+
+def test_guidance_and_current_reach_the_nodes(tmp_path):
+    from hetform_sim.parameters import read_settings, read_world
+
+    text = TRICKY.replace("record: {enabled: false}", "record: {enabled: false}\ndisturbance: {current_mps2: 0.1}\n"
+                          "controller: {guidance: none, los_k_i: 0.2}").replace(
+        "neighbors: [{id: 1, offset: [0, -2]}]}",
+        "neighbors: [{id: 1, offset: [0, -2]}], disturbance: {current_mps2: 0.3}, controller: {guidance: los}}")
+    sc = S.loads(text, source="tricky.yaml")
+    one, two = P.agent_parameters(sc, 1), P.agent_parameters(sc, 2)
+    assert (one["controller.guidance"], one["controller.los_k_i"]) == ("none", 0.2)
+    assert (two["controller.guidance"], two["controller.los_k_i"]) == ("los", 0.2)
+    sim = P.simulator_parameters(sc)
+    assert (sim["agent_0.current_mps2"], sim["agent_1.current_mps2"], sim["agent_2.current_mps2"]) == (0.1, 0.1, 0.3)
+    path = P.write_parameter_files(sc, tmp_path)["/sim/simulator"]
+    with node_reading(path, "/sim/simulator") as node:
+        world = read_world(node, read_settings(node))
+    assert [a.current_mps2 for a in world.agents] == [0.1, 0.1, 0.3]
+    assert "agent_1.current_mps2" not in P.simulator_parameters(tricky())

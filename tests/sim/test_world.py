@@ -408,3 +408,34 @@ def test_noise_presets_and_validation():
     for bad in (SensorNoise(velocity_mps=-0.01), SensorNoise(heading_rad=math.nan)):
         with pytest.raises(WorldConfigError, match=r"agent 0: noise (velocity_mps|heading_rad)"):
             World(_noisy(_chain(n=2), bad, only={0}))
+
+
+def test_a_current_is_a_constant_sway_force_on_vessels_only():
+    """current_mps2 adds to a vessel's delta_y (exactly, through the plant); the robot ignores it."""
+    pvtol = make_vehicle("pvtol", "pvtol_example2")
+    agents = (AgentConfig(0, VESSEL, (0.0, 0.0, 0.3), PAPER, current_mps2=0.1),
+              AgentConfig(1, ROBOT, (2.0, -1.0, 0.1), PAPER, current_mps2=0.1),
+              AgentConfig(2, pvtol, (4.0, 1.0, 0.0), PAPER, current_mps2=0.1))
+    edges = (EdgeConfig(0, 1, 1.0, ZERO), EdgeConfig(1, 2, 1.0, ZERO))
+    world = World(WorldConfig(agents, edges, LeaderConfig("vehicle")))
+    commands = {0: (1.0, 0.1), 1: (0.02, 0.01), 2: (9.81, 0.0)}
+    world.step(commands)
+
+    def paper(t):
+        return (0.25 * math.sin(t) + 0.5 * math.sin(20 * t), 0.0, 0.4 * math.sin(t) + 0.5 * math.sin(10 * t))
+
+    def with_current(t):
+        d_x, d_y, d_omega = paper(t)
+        return d_x, d_y + 0.1, d_omega
+
+    assert world.state(0) == pytest.approx(
+        integrate(VESSEL, (0.0, 0.0, 0.3, 0.0, 0.0, 0.0), commands[0], 0.0, 0.01, with_current), rel=1e-12, abs=1e-15)
+    assert world.state(0) != pytest.approx(
+        integrate(VESSEL, (0.0, 0.0, 0.3, 0.0, 0.0, 0.0), commands[0], 0.0, 0.01, paper), rel=1e-9, abs=1e-12)
+    assert world.state(1) == pytest.approx(
+        integrate(ROBOT, (2.0, -1.0, 0.1, 0.0, 0.0, 0.0), commands[1], 0.0, 0.01, paper), rel=1e-12, abs=1e-15)
+    assert world.state(2) == pytest.approx(
+        integrate(pvtol, (4.0, 1.0, 0.0, 0.0, 0.0, 0.0), commands[2], 0.0, 0.01, paper), rel=1e-12, abs=1e-15)
+    with pytest.raises(WorldConfigError, match=r"^agent 0: current_mps2"):
+        World(WorldConfig((dataclasses.replace(agents[0], current_mps2=math.inf),) + agents[1:], edges,
+                          LeaderConfig("vehicle")))
