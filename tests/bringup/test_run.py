@@ -22,7 +22,8 @@ from rclpy.node import Node
 from hetform_bringup.cli import main as hetform
 from hetform_bringup.processes import process_exists
 from hetform_bringup.report import load_run
-from hetform_bringup.scenario import resolve
+from hetform_bringup.plain_loop import run_scenario
+from hetform_bringup.scenario import load, resolve
 from hetform_bringup.testing import wait_for
 
 pytestmark = pytest.mark.timeout(300)
@@ -65,6 +66,23 @@ def test_example2_triangle_converges_by_35_s(tmp_path, domain_id, capfd):
     assert np.all(rms[t >= 35.0] < 0.1), f"RMS {rms[t >= 35.0].max():.3f} m after 35 s"
 
 
+def test_line_abreast_closes_its_lateral_gaps_by_the_targets(tmp_path, domain_id, capfd):
+    """LOS guidance (the default preset): every follower of the V < 0.1 m by 20 s, < 1 cm by 30 s;
+    the paper's scheme (guidance: none) keeps its 2 m RMS lateral error for ever."""
+    code = hetform(["run", "line_abreast", "--in-process", "--run-dir", str(tmp_path / "run"),
+                    "--domain", str(domain_id), "--topics", "/sim/ground_truth"])
+    assert code == 0, capfd.readouterr().out
+    run = load_run(tmp_path / "run" / "bag")
+    t, rms = rms_series(tmp_path / "run" / "bag")
+    assert t[-1] == pytest.approx(40.0) and rms[0] > 1.5
+    e = np.hypot(run.error[:, run.followers, 0], run.error[:, run.followers, 1])
+    assert e[t >= 20.0].max() < 0.1, f"max |e_i| {e[t >= 20.0].max():.3f} m after 20 s"
+    assert e[t >= 30.0].max() < 0.01, f"max |e_i| {e[t >= 30.0].max():.4f} m after 30 s"
+    none = run_scenario(load(resolve("line_abreast")), duration_s=10.0,
+                        agent_overrides={"controller.guidance": "none"})
+    assert np.sqrt(np.mean(np.sum(none.formation_error[-1, 1:, :2] ** 2, axis=1))) > 2.0
+
+
 def _launch(args: list[str], tmp_path: Path, domain_id: int) -> subprocess.Popen:
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
     return subprocess.Popen([sys.executable, "-m", "hetform_bringup.cli", "run", *args, "--domain", str(domain_id),
@@ -102,10 +120,14 @@ def test_quickstart_process_per_node(tmp_path, domain_id):
     out, _ = proc.communicate(timeout=120)
     assert proc.returncode == 0, out
     t, rms = rms_series(tmp_path / "run" / "bag")
-    assert len(t) == 801 and rms[t >= 5.0].max() < 0.01
+    # Started 0.5-0.6 m off its lateral lines: only the default preset's LOS guidance closes that.
+    assert len(t) == 1201 and rms[0] > 0.5 and rms[t >= 10.0].max() < 0.01
     counts = {m.group(2): int(m.group(1)) for m in re.finditer(r"^\s+(\d+)\s+(/\S+)$", out, re.M)}
-    assert counts["/sim/ground_truth"] == 801
-    assert counts["/agent_1/cmd"] == counts["/agent_2/cmd"] == 800  # one answer per step, none lost
+    assert counts["/sim/ground_truth"] == 1201
+    assert counts["/agent_1/cmd"] == counts["/agent_2/cmd"] == 1200  # one answer per step, none lost
+    # Process per node gives the ROS-free loop's numbers, guidance included.
+    plain = run_scenario(load(resolve("quickstart")))
+    np.testing.assert_allclose(plain.formation_error, load_run(tmp_path / "run" / "bag").error, rtol=0, atol=1e-9)
     assert sorted(p.name for p in (tmp_path / "run" / "params").iterdir()) == [
         "agent_1_controller.yaml", "agent_2_controller.yaml", "sim_simulator.yaml"]
     # report and plot compute from the recorded ground truth: compare with the computation above
