@@ -14,7 +14,9 @@ def test_plain_loop_reproduces_the_in_process_lockstep_run(tmp_path, domain_id, 
                     "--domain", str(domain_id), "--topics", "/sim/ground_truth"])
     assert code == 0, capfd.readouterr().out
     recorded = load_run(tmp_path / "run" / "bag")
-    plain = run_scenario(load(resolve("quickstart")), duration_s=3.0)
+    scenario = load(resolve("quickstart"))
+    assert all(a.controller.options()["guidance"] == "los" for a in scenario.agents)  # the comparison covers LOS
+    plain = run_scenario(scenario, duration_s=3.0)
     assert plain.diverged is None and plain.t.shape == recorded.t.shape
     np.testing.assert_allclose(plain.t, recorded.t, rtol=0, atol=1e-12)  # stamps travel as integer ns
     # The nodes get t from integer-nanosecond stamps, the loop from k*h: the last bits differ.
