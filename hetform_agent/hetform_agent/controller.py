@@ -423,7 +423,9 @@ def controller_preset(name: str) -> dict[str, object]:
     which lower the sampled floor about tenfold with exact sensors. ``robust``: ``precise`` for
     noisy sensors: the neighbours' accelerations low-passed (0.1 s), the estimate low-passed
     (0.1 s) and the implicit horizon 4 periods, which keeps centimetres under the ``realistic``
-    sensor noise at a cost in the noise-free floor (bench/accuracy.py).
+    sensor noise at a cost in the noise-free floor (bench/accuracy.py). ``precise`` and ``robust``
+    also turn on the LOS guidance (docs/guidance.md), which closes lateral errors without the
+    formation turning; ``paper`` keeps ``guidance: none``. Every preset has the same LOS gains.
 
     :param name: a key of :data:`CONTROLLER_PRESETS`.
     :returns: a fresh dict of option fields.

@@ -180,9 +180,12 @@ def test_leader_waits_for_its_gnss_and_tracks_its_path(ros_context, executor):
     script.own(0.0)
     script.gnss(0.0, 0.5, -0.2)
     status = script.answered(0.0)
-    # Its one neighbour is the path reference (t, 0), at (0, 0) at t = 0: e = p_0 - ref.
+    # Its one neighbour is the path reference (t, 0), at (0, 0) at t = 0: e = p_0 - ref. The heading
+    # error is against the LOS heading of the default preset: e_n = -0.2 m, U = 1 m/s, so
+    # c_lim = 0.5 / sqrt(1.25), sigma = -0.1 / sqrt(1 + (0.1 / c_lim)^2) and theta_c = atan(-sigma).
     assert (status.mode, list(status.neighbors_used), list(status.weights_used)) == (NOMINAL, [0], [1.0])
-    assert approx(status.formation_error, [0.5, -0.2, 0.0])
+    sigma = -0.1 / math.sqrt(1.0 + (0.1 * math.sqrt(1.25) / 0.5) ** 2)
+    assert approx(status.formation_error, [0.5, -0.2, -math.atan(-sigma)])
 
 
 def test_realtime_mode_commands_on_the_timer(ros_context, executor):
