@@ -141,3 +141,32 @@ def test_true_motion_state_keeps_z1_z2_tau1_psi_of_the_paper():
     assert z_rebased[2] != pytest.approx(z_paper[2])
     assert tau1_surge(0.2, *own, rebased, lam, 0.5) == pytest.approx(tau1_surge(0.2, *own, paper, lam, 0.5), abs=1e-12)
     assert psi(*own, 0.3, rebased, lam) == pytest.approx(psi(*own, 0.3, paper, lam), abs=1e-12)
+
+
+@pytest.mark.parametrize("kind, params", [("vessel_diagonal", "eq29"), ("diff_drive", "eq31")])
+def test_on_a_straight_line_a_small_lateral_error_decays_at_the_rate_k_l(kind, params):
+    """Closed loop (controller core + pure world, no disturbance, the robust preset): a follower
+    started 5 cm off its line behind a virtual leader on a straight line. Without guidance the
+    error stays; with LOS, log |e_y| falls at ~k_l = 0.5 1/s once z1, z3 have settled."""
+    from closed_loop_support import run
+
+    from hetform_agent.controller import FormationController, controller_preset
+    from hetform_agent.paths import line_path
+    from hetform_agent.vehicles import make_vehicle
+    from hetform_sim.world import AgentConfig, EdgeConfig, LeaderConfig, World, WorldConfig
+
+    def lateral_errors(guidance: str) -> np.ndarray:
+        offset = Offset.constant(-2.0, 2.0)
+        world = World(WorldConfig(
+            agents=(AgentConfig(1, make_vehicle(kind, params), (-2.0, 2.05, 0.0)),),
+            edges=(EdgeConfig(0, 1, 1.0, offset),), leader=LeaderConfig("virtual", line_path(1.0, 0.0, (0.0, 0.0))),
+            control_period_s=0.01))
+        config = ControllerConfig({0: (1.0, offset)}, **{**controller_preset("robust"), "guidance": guidance})
+        trace = run(world, {1: FormationController(make_vehicle(kind, params), config)}, 13.0)
+        return np.abs([out.formation_error[1] for out in trace.outputs[1]])
+
+    stays = lateral_errors("none")
+    assert stays[-1] == pytest.approx(0.05, abs=1e-3)
+    e_y = lateral_errors("los")
+    rate = -math.log(e_y[1300] / e_y[800]) / 5.0
+    assert rate == pytest.approx(GAINS.k_l, rel=0.05)
