@@ -331,16 +331,7 @@ class FormationController:
         e_x, e_y = fusion.e_b
         e_world = (c * e_x - s_h * e_y, s_h * e_x + c * e_y)
         estimates = self._estimates
-        guidance = self._guidance
-        if not self._heading_live and guidance is not None:
-            guidance.reset()
-        if guidance is not None:
-            p_dot = (c * own.v_x - s_h * own.v_y, s_h * own.v_x + c * own.v_y)
-            los = guidance.correct(h, fusion.pbar_dot, fusion.pbar_ddot, e_world,
-                                   (p_dot[0] - fusion.pbar_dot[0], p_dot[1] - fusion.pbar_dot[1]))
-            drive_dot, drive_ddot = los.v_r, los.a_r
-        else:
-            drive_dot, drive_ddot = fusion.pbar_dot, fusion.pbar_ddot
+        drive_dot, drive_ddot = self._ode_inputs(own, fusion.pbar_dot, fusion.pbar_ddot, e_world, h)
         if not self._heading_live:
             heading = self._heading.initialise(drive_dot, drive_ddot, own.heading)
             self._psi_rate = FilteredDerivative(cfg.filter_tau_s)
@@ -356,7 +347,7 @@ class FormationController:
                     for estimate in estimates:
                         estimate.hold()
             heading = self._heading.advance(h, drive_dot, drive_ddot, continuous=not links.changed)
-        if guidance is not None:
+        if self._guidance is not None:
             heading = true_motion_state(heading, fusion.pbar_dot, fusion.pbar_ddot)
 
         lam = cfg.lambda_
@@ -395,6 +386,22 @@ class FormationController:
             estimates[0].applied(z1, drift1, u1 + (out.tau1 - tau1))
             estimates[1].applied(z3, 0.0, u2 + vehicle.a_omega * (out.tau2 - tau2))
         return out
+
+    def _ode_inputs(self, own: OwnMotion, pbar_dot: Vec2, pbar_ddot: Vec2, e_world: Vec2,
+                    h: float) -> tuple[Vec2, Vec2]:
+        """The inputs of ODE (7): pbar', pbar'' (guidance 'none') or the LOS corrected v_r, a_r.
+
+        The LOS integral restarts with the feasible trajectory (first step, after HOLD).
+        """
+        guidance = self._guidance
+        if guidance is None:
+            return pbar_dot, pbar_ddot
+        if not self._heading_live:
+            guidance.reset()
+        c, s = math.cos(own.heading), math.sin(own.heading)
+        e_dot = (c * own.v_x - s * own.v_y - pbar_dot[0], s * own.v_x + c * own.v_y - pbar_dot[1])
+        los = guidance.correct(h, pbar_dot, pbar_ddot, e_world, e_dot)
+        return los.v_r, los.a_r
 
     def _output(self, tau1: float, tau2: float, formation_error: tuple[float, float, float],
                 z: tuple[float, float, float], s: float, mode: Mode, neighbours: tuple[int, ...],
