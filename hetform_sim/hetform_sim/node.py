@@ -493,6 +493,9 @@ def main(args: list[str] | None = None) -> int:
     finally:
         executor.remove_node(node)
         node.destroy_node()
+        # Before the context goes: otherwise the executor's SIGINT guard condition is destroyed by
+        # its __del__ at interpreter exit, after the context, and that prints a traceback.
+        executor.shutdown()
         rclpy.try_shutdown()
     if outcome.exit_code != EXIT_OK:
         print(outcome.message, file=sys.stderr)
