@@ -115,8 +115,10 @@ def test_example2_lockstep_over_three_hosts_records_bit_identical_bags(tmp_path,
     assert three["/sim/ground_truth"] == one["/sim/ground_truth"]
     # Every other topic carries the same messages too; how often the simulator re-sends a step
     # that is still open (and an agent its cached answer) depends on timing, so re-sends, which
-    # repeat a message byte for byte, are set aside.
+    # repeat a message byte for byte, are set aside. /sim/run_stats is the simulator's wall-clock
+    # account of the run (real-time factor, latencies), so only its presence is compared.
     assert sorted(three) == sorted(one)
+    assert len(three.pop("/sim/run_stats")) == len(one.pop("/sim/run_stats")) == 1
     for topic in one:
         assert list(dict.fromkeys(three[topic])) == list(dict.fromkeys(one[topic])), topic
     assert len(_summary(out)) == 3 and _summary(out) == _summary(one_out)
@@ -261,7 +263,7 @@ def test_deployment_by_hand_one_node_command_per_host(tmp_path, domain_id):
     """docs/deployment.md's commands, one `hetform node` per host, no launcher: the recorder on
     host A gets the same ground truth as an in-process run of the same scenario."""
     scenario = tmp_path / "short.yaml"
-    scenario.write_text(resolve("quickstart").read_text().replace("duration_s: 8.0", "duration_s: 3.0"))
+    scenario.write_text(re.sub(r"duration_s: [\d.]+", "duration_s: 3.0", resolve("quickstart").read_text()))
     code = subprocess.run([sys.executable, "-m", "hetform_bringup.cli", "run", str(scenario), "--in-process",
                            "--topics", "/sim/ground_truth", "--run-dir", str(tmp_path / "ref"), "--domain",
                            str(domain_id)], capture_output=True, text=True)

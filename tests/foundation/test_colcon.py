@@ -83,4 +83,4 @@ def test_the_cli_runs_from_the_install_space(install):
     assert (result.returncode, result.stdout.strip()) == (0, "hetform 0.1.0"), result.stderr
     result = _in_install_space(install, f"{install}/hetform_bringup/lib/hetform_bringup/hetform check quickstart")
     assert result.returncode == 0, result.stdout + result.stderr
-    assert result.stdout.splitlines()[-1] == "quickstart.yaml: ok (1 warning)"  # the scenario the install space ships
+    assert result.stdout.splitlines()[-1] == "quickstart.yaml: ok"  # the scenario the install space ships
