@@ -15,7 +15,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from hetform_agent.controller import FormationController, NeighbourSample, OwnMotion, leader_sample
-from hetform_agent.node import AgentSetup, build_setup
+from hetform_agent.agent_parameters import AgentSetup, build_setup
 from hetform_sim.parameters import read_settings, read_world
 from hetform_sim.world import LEADER_ID, LinkSample, Measurement, MotionSample, World
 

@@ -13,19 +13,21 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, fields
-from typing import Any, Callable, Mapping
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.node import Node
 
+from hetform_agent.common import MODES
 from hetform_agent.expression import ExpressionError
 from hetform_agent.offsets import Offset
 from hetform_agent.paths import PathError, make_path
-from hetform_agent.topics import MODES
 from hetform_agent.vehicles import VEHICLE_KINDS, VehicleParameterError, make_vehicle
 
 from .world import (COMMAND_TIMEOUT_ACTIONS, LEADER_ID, AgentConfig, EdgeConfig, FaultConfig, LeaderConfig, SensorNoise,
                     WorldConfig)
+
+if TYPE_CHECKING:  # the ROS-free loop reads a plain mapping and must not load rclpy's node
+    from rclpy.node import Node
 
 COMMAND_TIMEOUT_PERIODS = 5.0
 """Default ``command_timeout_s`` in control periods: a few missed commands, then the watchdog."""
@@ -101,10 +103,10 @@ class _Reader:
         self._source = source
 
     def _raw(self, name: str, default: Any) -> Any:
-        if isinstance(self._source, Node):
-            value = self._source.declare_parameter(name, None, _DYNAMIC).value
-        else:
+        if isinstance(self._source, Mapping):
             value = self._source.get(name)
+        else:
+            value = self._source.declare_parameter(name, None, _DYNAMIC).value
         if value is None:
             if default is _REQUIRED:
                 raise SimulatorParameterError(f"parameter {name} is required")

@@ -19,7 +19,9 @@ from rclpy.node import Node
 
 from hetform_agent.controller import OwnMotion
 from hetform_agent.conversions import stamp_ns
-from hetform_agent.node import AgentConfigError, AgentNode, LatestInbox, LockstepInbox, build_setup
+from hetform_agent.agent_parameters import AgentConfigError, build_setup
+from hetform_agent.inbox import LatestInbox, LockstepInbox
+from hetform_agent.node import AgentNode
 from hetform_agent.vehicles import PARAMETER_SETS
 from hetform_bringup.testing import wait_for
 from hetform_msgs.msg import FormationStatus

@@ -4,7 +4,8 @@ from __future__ import annotations
 import pytest
 
 from hetform_agent.controller import CONTROLLER_PRESETS, DEFAULT_PRESET
-from hetform_agent.node import AgentConfigError, AgentNode, build_setup
+from hetform_agent.agent_parameters import AgentConfigError, build_setup
+from hetform_agent.node import AgentNode
 from hetform_agent.vehicles import PARAMETER_SETS
 
 EQ29 = PARAMETER_SETS["eq29"][1]
