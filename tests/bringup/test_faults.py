@@ -106,6 +106,7 @@ def test_example2_agent_4_sigkilled_early_agent_3_renormalises_and_agent_5_holds
     assert died < float(hold.group(1)) <= died + 0.06
 
 
+@pytest.mark.slow
 def test_example1_agent_4_sigkilled_before_the_breaks_agent_10_holds_and_the_others_converge(tmp_path, domain_id):
     """Process per node: the scenario's stop_agent has the launcher SIGKILL agent 4 at 3 s."""
     scenario = _with_faults(tmp_path, "example1_pentagram", "  - {type: stop_agent, id: 4, at_s: 3.0}\n")
@@ -131,6 +132,7 @@ def test_example1_agent_4_sigkilled_before_the_breaks_agent_10_holds_and_the_oth
     assert re.search(r"^  agent 10 HOLD from [\d.]+ s to the end$", out, re.M), out
 
 
+@pytest.mark.slow
 def test_an_agent_killed_before_the_start_fails_the_run_with_a_clear_message(tmp_path, domain_id):
     proc = launch(["quickstart"], tmp_path, domain_id)
     try:
@@ -191,6 +193,7 @@ def test_a_sigkilled_launcher_leaves_no_process_behind(tmp_path, domain_id, ros_
     _no_process_left(pids, within_s=AGENT_TIMEOUT_S + 1.0)  # SIGTERM from the kernel (PR_SET_PDEATHSIG)
 
 
+@pytest.mark.slow
 def test_example2_with_a_50_ms_delay_on_0_to_1_converges_in_lockstep_and_agent_1_shows_the_delay(tmp_path,
                                                                                                  domain_id):
     from rclpy.serialization import deserialize_message

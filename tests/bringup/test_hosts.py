@@ -124,6 +124,7 @@ MULTICAST_PROBE = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 @needs_namespaces
 def test_namespaces_are_created_wired_and_removed_without_touching_the_root_namespace():
     before = _root_view()
@@ -155,6 +156,7 @@ def test_namespaces_are_created_wired_and_removed_without_touching_the_root_name
     assert _root_view() == before
 
 
+@pytest.mark.slow
 @needs_namespaces
 def test_static_mode_has_no_multicast_route_so_multicast_cannot_be_sent():
     plan = plan_hosts(2, AGENTS, discovery="static")
@@ -165,6 +167,7 @@ def test_static_mode_has_no_multicast_route_so_multicast_cannot_be_sent():
     assert not set(plan.namespaces) & set(hosts.list_namespaces())
 
 
+@pytest.mark.slow
 @needs_namespaces
 def test_a_failed_setup_leaves_nothing_and_the_launcher_thread_returns_to_its_namespace():
     plan = plan_hosts(2, AGENTS)
@@ -187,6 +190,7 @@ def test_a_failed_setup_leaves_nothing_and_the_launcher_thread_returns_to_its_na
     assert "FASTDDS_BUILTIN_TRANSPORTS" not in os.environ
 
 
+@pytest.mark.slow
 @needs_namespaces
 def test_namespaces_of_a_dead_launcher_are_removed_at_the_next_start():
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
@@ -217,6 +221,7 @@ def test_run_options_are_checked_with_one_line_errors(tmp_path, capfd):
     assert capfd.readouterr().err.splitlines()[-1] == "error: --hosts must be 1..3 for 2 agent node(s), got 4"
 
 
+@pytest.mark.slow
 @needs_namespaces
 def test_ctrl_c_while_the_network_is_built_is_held_until_it_is_complete_then_removes_it(monkeypatch):
     plan = plan_hosts(3, AGENTS)

@@ -263,6 +263,7 @@ def test_the_simulator_reader_accepts_the_file(tmp_path):
     assert world.seed == 7 and world.leader.type == "vehicle"
 
 
+@pytest.mark.slow
 def test_guidance_and_current_reach_the_nodes(tmp_path):
     from hetform_sim.parameters import read_settings, read_world
 

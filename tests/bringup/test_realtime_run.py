@@ -9,6 +9,7 @@ from hetform_bringup.report import load_run, make_report
 pytestmark = pytest.mark.timeout(300)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("layout", [["--in-process"], []], ids=["in-process", "process-per-node"])
 def test_strict_realtime_exit_code_follows_the_printed_verdict_and_the_bag_has_it(tmp_path, domain_id, capfd, layout):
     code = hetform(["run", "quickstart", "--strict-realtime", *layout, "--duration", "1",
