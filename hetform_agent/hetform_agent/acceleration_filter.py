@@ -24,9 +24,9 @@ import dataclasses
 import math
 from typing import Mapping
 
+from .common import Vec2
 from .neighbours import NeighbourSample, neighbour_world_motion
 
-Vec2 = tuple[float, float]
 
 
 class AccelerationFilterError(ValueError):

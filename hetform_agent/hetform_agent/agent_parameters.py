@@ -11,9 +11,10 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any, Mapping
 
-from .common import LEADER_ID, MODES
+from .common import LEADER_ID, LINK_TIMEOUT_PERIODS, MODES, PHI_FLOOR, PHI_PERIODS
 from .controller import (
-    CONTROLLER_PRESETS, DEFAULT_PRESET, REFERENCE_ID, ControllerConfig, ControllerConfigError, controller_preset,
+    CONTROLLER_OPTIONS, CONTROLLER_PRESETS, DEFAULT_PRESET, REFERENCE_ID, ControllerConfig, ControllerConfigError,
+    controller_preset,
 )
 from .expression import ExpressionError
 from .offsets import Offset
@@ -21,11 +22,6 @@ from .paths import Path, PathError, make_path
 from .vehicles import VEHICLE_KINDS, Vehicle, VehicleParameterError, make_vehicle
 
 ROLES = ("follower", "leader")
-
-_LINK_TIMEOUT_PERIODS = 3.0
-"""Default link_timeout_s in control periods (docs/design.md#lost-links)."""
-_PHI_PERIODS, _PHI_MIN = 5.0, 0.01
-"""Default phi = max(0.01, 5 h): 0.05 at 100 Hz, the paper's 0.01 at 1 kHz (docs/design.md#boundary-layer)."""
 
 
 class AgentConfigError(ValueError):
@@ -73,10 +69,6 @@ PARAMETERS: tuple[tuple[str, str, Any, str], ...] = (
     ("controller.los_e_i", "double", None, "LOS integrand gate e_I > 0 [m]; unset: the preset's"),
     ("controller.los_i_max", "double", None, "LOS bound on |k_i I| >= 0 [m]; unset: the preset's"),
 )
-_CONTROLLER_OPTIONS = ("switching", "disturbance_estimate", "estimate_lowpass_s", "heading_corrector",
-                       "accel_lowpass_s", "implicit_periods", "guidance", "los_k_l", "los_c_max", "los_t_max",
-                       "los_k_i", "los_e_i", "los_i_max")
-"""ControllerConfig fields set by ``controller.preset`` and overridable one by one as ``controller.<field>``."""
 PATH_PARAMETERS: tuple[tuple[str, str, Any, str], ...] = (
     ("path.type", "string", "expression", "leader reference path: 'expression' or 'waypoints'"),
     ("path.x", "string", None, "expression path: x(t) [m]"),
@@ -185,14 +177,14 @@ def build_setup(agent_id: int, values: Mapping[str, Any]) -> AgentSetup:
         options: dict[str, Any] = controller_preset(values["controller.preset"])
     except ControllerConfigError as err:
         raise AgentConfigError(f"controller.preset: {err}") from None
-    options.update({name: values[f"controller.{name}"] for name in _CONTROLLER_OPTIONS
+    options.update({name: values[f"controller.{name}"] for name in CONTROLLER_OPTIONS
                     if values.get(f"controller.{name}") is not None})
     try:
         config = ControllerConfig(
             neighbours=neighbours, lambda_=values["gains.lambda"], k1=values["gains.k1"], k2=values["gains.k2"],
-            c=values["gains.c"], phi=max(_PHI_MIN, _PHI_PERIODS * period) if phi is None else phi,
+            c=values["gains.c"], phi=max(PHI_FLOOR, PHI_PERIODS * period) if phi is None else phi,
             linear_law=values["linear_law"], omega_min=values["gains.omega_min"], control_period_s=period,
-            link_timeout_s=_LINK_TIMEOUT_PERIODS * period if timeout is None else timeout,
+            link_timeout_s=LINK_TIMEOUT_PERIODS * period if timeout is None else timeout,
             actuator_min=_limit(values, "limits.actuator_min"), actuator_max=_limit(values, "limits.actuator_max"),
             **options)
     except ControllerConfigError as err:

@@ -16,3 +16,38 @@ MODES = ("lockstep", "realtime")
 def is_number(value: Any) -> bool:
     """True for an int or float that is not a bool (YAML and ROS parameters give both)."""
     return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+Vec2 = tuple[float, float]
+"""A planar vector (x, y) [m, m/s or m/s^2 by context]."""
+
+LINK_TIMEOUT_PERIODS = 3.0
+"""link_timeout_s defaults to this many control periods (docs/design.md#lost-links)."""
+PHI_PERIODS = 5.0
+PHI_FLOOR = 0.01
+"""Default boundary layer phi = max(PHI_FLOOR, PHI_PERIODS * h): 0.05 at 100 Hz, 0.10 at 50 Hz,
+the paper's 0.01 at 1 kHz (docs/design.md#boundary-layer)."""
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+"""A run or command that failed (startup timeout, a bad scenario, a node that could not start)."""
+EXIT_BAD_PARAMETERS = 2
+"""A node's parameters cannot make it (one line on stderr names the parameter)."""
+EXIT_DIVERGED = 3
+EXIT_NODE_DIED = 4
+EXIT_FELL_BEHIND = 5
+"""``hetform run --strict-realtime``: the run did not keep real time."""
+EXIT_INTERRUPTED = 130
+"""SIGINT, as a shell reports it (128 + 2)."""
+
+NS_PER_S = 1_000_000_000
+
+
+def stamp_to_ns(sec: int, nanosec: int) -> int:
+    """A ROS time (sec, nanosec) as integer nanoseconds, so stamps of different topics compare exactly."""
+    return sec * NS_PER_S + nanosec
+
+
+def ns_to_stamp(ns: int) -> tuple[int, int]:
+    """Integer nanoseconds as a ROS time (sec, nanosec)."""
+    sec, nanosec = divmod(ns, NS_PER_S)
+    return sec, nanosec

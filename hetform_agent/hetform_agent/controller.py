@@ -46,6 +46,7 @@ from dataclasses import dataclass, fields
 from typing import Mapping, Protocol
 
 from . import paths
+from .common import Vec2
 from .error_transform import error_z, psi
 from .feasible_heading import OMEGABAR_MAX_RAD_S, VBAR_X_FLOOR_MPS, FeasibleHeading, HeadingState
 from .acceleration_filter import AccelerationLowPass
@@ -60,10 +61,14 @@ from .rest import rest_inputs
 from .switching import SWITCHING_KINDS
 from .vehicles import Vehicle
 
-Vec2 = tuple[float, float]
 REFERENCE_ID = 0
 """Neighbour id of the leader's virtual reference point."""
 LINEAR_LAWS = ("remark3", "paper")
+CONTROLLER_OPTIONS = ("switching", "disturbance_estimate", "estimate_lowpass_s", "heading_corrector",
+                      "accel_lowpass_s", "implicit_periods", "guidance", "los_k_l", "los_c_max", "los_t_max",
+                      "los_k_i", "los_e_i", "los_i_max")
+"""ControllerConfig fields a preset sets and a scenario's ``controller:`` or the node's
+``controller.<field>`` overrides one by one (docs/design.md#sampling-safe, docs/guidance.md)."""
 _LOS_DEFAULTS: dict[str, object] = {"los_k_l": 0.5, "los_c_max": 0.5, "los_t_max": 1.0, "los_k_i": 0.0,
                                     "los_e_i": 0.1, "los_i_max": 1.0}
 """The LOS gains of every preset (one set for every scenario, docs/guidance.md)."""
@@ -463,7 +468,8 @@ def leader_sample(path: paths.Path, t: float, own_heading: float, gnss_xy: Vec2)
 
 
 __all__ = [
-    "CONTROLLER_PRESETS", "DEFAULT_PRESET", "ControlOutput", "ControllerConfig", "ControllerConfigError",
+    "CONTROLLER_OPTIONS", "CONTROLLER_PRESETS", "DEFAULT_PRESET", "ControlOutput", "ControllerConfig",
+    "ControllerConfigError",
     "ControllerInputError", "FormationController", "LINEAR_LAWS", "Mode", "NeighbourSample", "OwnMotion",
     "REFERENCE_ID", "controller_preset", "leader_sample",
 ]

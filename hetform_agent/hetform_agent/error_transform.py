@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import math
 
+from .common import Vec2
 from .feasible_heading import HeadingState
 from .paths import wrap_angle
 
-Vec2 = tuple[float, float]
 
 
 def velocity_error(v_x: float, v_y: float, delta: float, vbar_x: float, vbar_y: float) -> Vec2:

@@ -35,10 +35,10 @@ import math
 from dataclasses import dataclass
 from typing import Callable
 
+from .common import Vec2
 from .filters import FilteredDerivative
 from .vehicles import Vehicle
 
-Vec2 = tuple[float, float]
 
 VBAR_X_FLOOR_MPS = 0.1
 """Smallest |vbar_x| used as the divisor of the first-order heading ODE [m/s]."""

@@ -22,10 +22,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .common import Vec2
 from .feasible_heading import HeadingState, body_components
 from .vehicles import Vehicle
 
-Vec2 = tuple[float, float]
 GUIDANCE_KINDS = ("none", "los")
 """``guidance`` option: ``none`` (the paper's ODE (7)) or ``los`` (this module)."""
 _REST_SPEED_MPS = 1e-3

@@ -16,9 +16,9 @@ import math
 from dataclasses import dataclass, fields
 from typing import Iterable, Mapping, Sequence
 
+from .common import Vec2
 from .paths import wrap_angle
 
-Vec2 = tuple[float, float]
 
 _STAMP_TOLERANCE_S = 1e-9
 """Slack on the timeout comparison so a gap of exactly link_timeout_s survives float rounding."""

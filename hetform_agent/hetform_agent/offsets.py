@@ -9,9 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from hetform_agent.common import Vec2
 from hetform_agent.expression import Expression, ExpressionError, affine_text, scaled_text
-
-Vec2 = tuple[float, float]
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Protocol, Sequence
 
+from hetform_agent.common import Vec2
 from hetform_agent.expression import (
     Expression,
     ExpressionError,
@@ -21,8 +22,6 @@ from hetform_agent.expression import (
     scaled_text,
     shifted_text,
 )
-
-Vec2 = tuple[float, float]
 
 SPEED_FLOOR_MPS = 1e-3
 """Below this speed the heading of the reference point is taken from Path.rest_heading."""
