@@ -35,7 +35,7 @@ EXIT_BAD_PARAMETERS = 2
 EXIT_DIVERGED = 3
 EXIT_NODE_DIED = 4
 EXIT_FELL_BEHIND = 5
-"""``hetform run --strict-realtime``: the run did not keep real time."""
+"""``hetform run --strict-realtime``: the run completed but did not keep real time (docs/realtime.md)."""
 EXIT_INTERRUPTED = 130
 """SIGINT, as a shell reports it (128 + 2)."""
 

@@ -14,13 +14,11 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
 from hetform_msgs.msg import BodyMotion, ControlInput, FormationStatus, RelativePose
 
+from .common import NS_PER_S, ns_to_stamp, stamp_to_ns
 from .controller import ControlOutput, NeighbourSample, OwnMotion
 
 Pose = tuple[float, float, float]
 """(dx, dy, dtheta) of a RelativePose: the target in the observer's body frame [m, m, rad]."""
-
-_NS_PER_S = 1_000_000_000
-
 
 def stamp_ns(stamp: Time) -> int:
     """A message stamp as integer nanoseconds.
@@ -28,17 +26,17 @@ def stamp_ns(stamp: Time) -> int:
     :param stamp: ``header.stamp``.
     :returns: sec * 1e9 + nanosec.
     """
-    return stamp.sec * _NS_PER_S + stamp.nanosec
+    return stamp_to_ns(stamp.sec, stamp.nanosec)
 
 
 def seconds(ns: int) -> float:
     """Integer nanoseconds as seconds [s] (correctly rounded, so 70_000_000 -> 0.07)."""
-    return ns / _NS_PER_S
+    return ns / NS_PER_S
 
 
 def time_msg(ns: int) -> Time:
     """Integer nanoseconds as a ``builtin_interfaces/Time``."""
-    sec, nanosec = divmod(ns, _NS_PER_S)
+    sec, nanosec = ns_to_stamp(ns)
     return Time(sec=sec, nanosec=nanosec)
 
 

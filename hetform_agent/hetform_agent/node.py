@@ -41,7 +41,7 @@ from . import topics
 from .agent_parameters import (
     CHECKED_PREFIXES, PARAMETERS, PATH_PARAMETERS, AgentConfigError, build_setup, declared_type,
 )
-from .common import is_number
+from .common import EXIT_BAD_PARAMETERS, EXIT_OK, is_number
 from .controller import REFERENCE_ID, ControlOutput, FormationController, Mode, NeighbourSample, leader_sample
 from .conversions import body_motion, control_input, formation_status, gnss_xy, relative_pose, stamp_ns
 from .executors import make_executor, spin_until_done
@@ -337,14 +337,14 @@ def main(args: list[str] | None = None) -> int:
         spin_until_done(executor, Future())  # until shutdown (SIGINT/SIGTERM)
     except AgentConfigError as err:
         print(f"hetform_agent: error: {err}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_PARAMETERS
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return EXIT_OK
 
 
 if __name__ == "__main__":

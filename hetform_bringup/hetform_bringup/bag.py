@@ -40,6 +40,7 @@ from mcap.writer import CompressionType, Writer
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
 
+from hetform_agent.common import ns_to_stamp, stamp_to_ns
 from hetform_bringup.interfaces import InterfaceError, msg_definition, normalise_type, type_hash
 
 METADATA_FILE = "metadata.yaml"
@@ -105,11 +106,11 @@ class QosSpec:
 
 
 def _qos_time(ns: int) -> QosTime:
-    return QosTime(ns // 1_000_000_000, ns % 1_000_000_000)
+    return QosTime(*ns_to_stamp(ns))
 
 
 def _time_ns(time: QosTime) -> int:
-    return int(time.sec) * 1_000_000_000 + int(time.nsec)
+    return stamp_to_ns(int(time.sec), int(time.nsec))
 
 
 def qos_yaml(profiles: Sequence[QosSpec]) -> str:
@@ -145,7 +146,7 @@ def stamp_first(definition: str) -> bool:
 def header_stamp_ns(data: bytes) -> int:
     """Stamp [ns] of a CDR message whose first field is a Header or a Time, without decoding it."""
     sec, nanosec = struct.unpack_from("<iI" if data[1] == 1 else ">iI", data, 4)
-    return sec * 1_000_000_000 + nanosec
+    return stamp_to_ns(sec, nanosec)
 
 
 class _WriteThrough:

@@ -25,11 +25,11 @@ from typing import Iterable
 
 import numpy as np
 
+from hetform_agent.common import LEADER_ID
 from hetform_agent.expression import Expression, ExpressionError, format_number
 from hetform_agent.guidance import acts_on
 
 from .scenario import (
-    LEADER_ID,
     Agent,
     Gains,
     Problem,

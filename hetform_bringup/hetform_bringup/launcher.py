@@ -22,16 +22,17 @@ from typing import Sequence
 
 import numpy as np
 
+from hetform_agent.common import (
+    EXIT_DIVERGED, EXIT_FAILED, EXIT_FELL_BEHIND, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK,
+)
+
 from .check import load_checked
 from .params import SIMULATOR_NODE, agent_node_name, write_parameter_files
 from .report import SETTLING_THRESHOLD_M, settling_time
-from .scenario import Scenario, ScenarioError, load, resolve
+from .scenario import STOP_AGENT, Scenario, ScenarioError, load, resolve
 from .timeline import AgentEventRecord, mode_periods, timeline_lines
 
 RUNS_DIR = Path("runs")
-EXIT_OK, EXIT_ERROR, EXIT_DIVERGED, EXIT_NODE_DIED, EXIT_INTERRUPTED = 0, 1, 3, 4, 130
-EXIT_FELL_BEHIND = 5
-"""``--strict-realtime``: the run completed but did not keep real time (docs/realtime.md)."""
 RUN_STATS_WAIT_S = 2.0
 """Longest the launcher waits for /sim/run_stats after the simulator ended [s]."""
 PROGRESS_PERIOD_S = 0.5
@@ -404,7 +405,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     logs = plan.run_dir / "logs"
-    stops = {f.agent: f.start_s for f in scenario.faults if f.kind == "stop_agent"}
+    stops = scenario.agent_stops()
     reported: set[str] = set()
     code = EXIT_OK
     try:
@@ -423,8 +424,8 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
             for agent, at_s in list(stops.items()):
                 if latest is not None and latest[0] >= at_s:
                     group.kill(f"agent_{agent}")
-                    watch.announce_exit(agent, "stopped by the scenario (stop_agent)")
-                    report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault stop_agent)")
+                    watch.announce_exit(agent, f"stopped by the scenario ({STOP_AGENT})")
+                    report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault {STOP_AGENT})")
                     del stops[agent]
             for child, exit_code in group.unexpected_exits():
                 if child.name not in reported and child.name != "sim":
@@ -439,12 +440,12 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
         sim_code = sim.poll()
         if sim_code < 0:
             latest = watch.latest
-            code = EXIT_ERROR
+            code = EXIT_FAILED
             report(f"error: the simulator was {kill_signal_name(sim_code)} at t = "
                    f"{f'{latest[0]:.2f} s' if latest else 'start'}: the run is incomplete; stopping every node")
         elif sim_code != 0:
             reason = sim.last_log_line() or kill_signal_name(sim_code)
-            code = EXIT_DIVERGED if sim_code == EXIT_DIVERGED else EXIT_ERROR
+            code = EXIT_DIVERGED if sim_code == EXIT_DIVERGED else EXIT_FAILED
             report(f"error: simulator ended with {kill_signal_name(sim_code)}: {reason}")
     except _Interrupted:
         code = EXIT_INTERRUPTED
@@ -464,7 +465,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     left = group.alive_pids()
     if left:
         report(f"error: processes still running after the stop: {left}")
-        code = code or EXIT_ERROR
+        code = code or EXIT_FAILED
     return code
 
 
@@ -513,7 +514,7 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
         nodes.append(sim)
         for n in nodes:
             executor.add_node(n)
-        stops = {f.agent: f.start_s for f in scenario.faults if f.kind == "stop_agent"}
+        stops = scenario.agent_stops()
         while not sim.done.done():
             executor.spin_once(timeout_sec=0.05)
             progress.update(watch)
@@ -523,13 +524,13 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
                     executor.remove_node(agents[agent])
                     agents[agent].destroy_node()
                     nodes.remove(agents[agent])
-                    watch.announce_exit(agent, "stopped by the scenario (stop_agent)")
-                    report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault stop_agent)")
+                    watch.announce_exit(agent, f"stopped by the scenario ({STOP_AGENT})")
+                    report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault {STOP_AGENT})")
                     del stops[agent]
         _await_run_stats(executor, watch)
         outcome = sim.done.result()
         if outcome.exit_code != 0:
-            code = EXIT_DIVERGED if outcome.exit_code == EXIT_DIVERGED else EXIT_ERROR
+            code = EXIT_DIVERGED if outcome.exit_code == EXIT_DIVERGED else EXIT_FAILED
             report(f"error: {outcome.message}")
         if recorder_spin is not None:
             recorder_spin.stop()
@@ -651,13 +652,13 @@ def run_run(args: argparse.Namespace) -> int:
     """Handler of ``hetform run``."""
     if args.record is not None and args.no_record:
         print("error: --record and --no-record contradict each other", file=sys.stderr)
-        return EXIT_ERROR
+        return EXIT_FAILED
     if args.hosts is not None and args.in_process:
         print("error: --hosts runs one process per node; it cannot be combined with --in-process", file=sys.stderr)
-        return EXIT_ERROR
+        return EXIT_FAILED
     if args.discovery is not None and args.hosts is None:
         print("error: --discovery applies to emulated hosts only; add --hosts N", file=sys.stderr)
-        return EXIT_ERROR
+        return EXIT_FAILED
     try:
         plan = plan_run(args.scenario, run_dir=args.run_dir, bag=args.record,
                         record=False if args.no_record else None, topics=args.topics, duration_s=args.duration,
@@ -666,10 +667,10 @@ def run_run(args: argparse.Namespace) -> int:
     except ScenarioError as err:
         for line in err.lines():
             print(line, file=sys.stderr)
-        return EXIT_ERROR
+        return EXIT_FAILED
     except LaunchError as err:
         print(f"error: {err}", file=sys.stderr)
-        return EXIT_ERROR
+        return EXIT_FAILED
     for problem in plan.scenario.warnings:
         print(problem.render(str(plan.scenario_path)), file=sys.stderr)
     mode = "in-process" if args.in_process else "process per node"
@@ -723,7 +724,7 @@ def _run_on_hosts(plan: RunPlan, progress: Progress, n_hosts: int, discovery: st
         return code
     except hosts.HostError as err:
         print(f"error: {err}", file=sys.stderr)
-        return EXIT_ERROR
+        return EXIT_FAILED
     except KeyboardInterrupt:
         report("interrupted: every process and namespace of the run removed")
         return EXIT_INTERRUPTED
@@ -758,10 +759,10 @@ def run_node(args: argparse.Namespace) -> int:
     except ScenarioError as err:
         for line in err.lines():
             print(line, file=sys.stderr)
-        return EXIT_ERROR
+        return EXIT_FAILED
     if args.kind == "agent" and (args.id is None or args.id not in scenario.node_ids):
         print(f"error: --id must be one of the scenario's agent nodes {list(scenario.node_ids)}", file=sys.stderr)
-        return EXIT_ERROR
+        return EXIT_FAILED
     if args.kind == "recorder":
         return _recorder_node(args, path, scenario)
     params_file = args.params_file
@@ -781,7 +782,7 @@ def _recorder_node(args: argparse.Namespace, path: Path, scenario: Scenario) -> 
     from .recorder import recorder_main
     if args.bag is None:
         print("error: the recorder needs --bag", file=sys.stderr)
-        return EXIT_ERROR
+        return EXIT_FAILED
     argv = [str(args.bag), "--scenario", str(path)]
     if args.run_dir is not None:
         for file in sorted((args.run_dir / "params").glob("*.yaml")):

@@ -20,9 +20,10 @@ from typing import Any, Sequence
 
 import yaml
 
+from hetform_agent.common import LEADER_ID
 from hetform_sim.world import SensorNoise
 
-from .scenario import LEADER_ID, NOISE_KEYS, ControllerSpec, Gains, PathSpec, Scenario, VehicleSpec
+from .scenario import NOISE_KEYS, ControllerSpec, Gains, PathSpec, Scenario, VehicleSpec
 
 ParameterValue = bool | int | float | str | list
 RECORDER_PARTICIPANT = "recorder"

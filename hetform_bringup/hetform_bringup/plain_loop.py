@@ -16,8 +16,9 @@ import numpy as np
 
 from hetform_agent.controller import FormationController, NeighbourSample, OwnMotion, leader_sample
 from hetform_agent.agent_parameters import AgentSetup, build_setup
+from hetform_agent.common import LEADER_ID
 from hetform_sim.parameters import read_settings, read_world
-from hetform_sim.world import LEADER_ID, LinkSample, Measurement, MotionSample, World
+from hetform_sim.world import LinkSample, Measurement, MotionSample, World
 
 from .params import agent_parameters, simulator_parameters
 from .scenario import Scenario
@@ -115,7 +116,7 @@ def run_scenario(scenario: Scenario, *, duration_s: float | None = None,
     world, setups, scenario_duration = build(scenario, agent_overrides, simulator_overrides)
     duration = scenario_duration if duration_s is None else duration_s
     controllers = {i: FormationController(s.vehicle, s.config) for i, s in setups.items()}
-    stop_at = {f.agent: f.start_s for f in scenario.faults if f.kind == "stop_agent"}
+    stop_at = scenario.agent_stops()
     period = 1.0 / next(iter(setups.values())).control_rate_hz
     steps = max(1, int(np.ceil(duration / period - 1e-9)))
     truth0 = world.ground_truth()

@@ -21,8 +21,9 @@ from typing import Sequence
 
 import numpy as np
 
+from hetform_agent.common import LEADER_ID
 from hetform_bringup.bag import BagError
-from hetform_bringup.report import (LEADER_ID, SETTLING_THRESHOLD_M, LinkEvent, ReportError, RunData, check_times,
+from hetform_bringup.report import (SETTLING_THRESHOLD_M, LinkEvent, ReportError, RunData, check_times,
                                     error_norms, link_events, load_run, parse_times, rms_series, settling_time)
 
 TRAJECTORIES_PNG = "trajectories.png"

@@ -49,6 +49,7 @@ from rclpy.subscription import Subscription
 from rclpy.topic_endpoint_info import TopicEndpointInfo
 from rosgraph_msgs.msg import Clock as ClockMsg
 
+from hetform_agent.common import ns_to_stamp
 from hetform_agent.topics import (AGENT_EVENTS_TOPIC, CLOCK_TOPIC, GNSS_TOPIC, GROUND_TRUTH_TOPIC, MARKERS_TOPIC,
                                   NO_SUBSCRIPTION_EVENTS, cmd_topic,
                                   motion_topic, neighbour_motion_topic, progress_topic, record_qos,
@@ -181,7 +182,7 @@ def subscription_qos(offered: Sequence[QoSProfile]) -> QoSProfile:
 
 def _stamp_msg(ns: int) -> ClockMsg:
     msg = ClockMsg()
-    msg.clock.sec, msg.clock.nanosec = divmod(ns, 1_000_000_000)
+    msg.clock.sec, msg.clock.nanosec = ns_to_stamp(ns)
     return msg
 
 

@@ -30,6 +30,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 
+from hetform_agent.common import ns_to_stamp
 from hetform_agent.topics import CLOCK_TOPIC, clock_qos
 from hetform_bringup.bag import BagError, BagReader, QosSpec
 from hetform_bringup.interfaces import InterfaceError, message_class
@@ -153,7 +154,7 @@ class Player:
             return
         self._last_clock_ns = now_ns
         msg = ClockMsg()
-        msg.clock.sec, msg.clock.nanosec = divmod(now_ns, 1_000_000_000)
+        msg.clock.sec, msg.clock.nanosec = ns_to_stamp(now_ns)
         self._clock.publish(msg)
 
 

@@ -38,6 +38,7 @@ import numpy as np
 import yaml
 from rclpy.serialization import deserialize_message
 
+from hetform_agent.common import LEADER_ID, LINK_TIMEOUT_PERIODS, stamp_to_ns
 from hetform_agent.topics import AGENT_EVENTS_TOPIC, GROUND_TRUTH_TOPIC, RUN_STATS_TOPIC
 from hetform_bringup.bag import BagError, BagReader, header_stamp_ns, stamp_first
 from hetform_bringup.interfaces import msg_definition
@@ -48,8 +49,7 @@ from hetform_sim.messages import run_timing_of
 from hetform_sim.timekeeping import RunTiming
 
 SETTLING_THRESHOLD_M = 0.1
-LINK_DEBOUNCE_STEPS = 3  # the default link_timeout: shorter drops are packet loss, not a link event
-LEADER_ID = 0
+LINK_DEBOUNCE_STEPS = int(LINK_TIMEOUT_PERIODS)  # the default link_timeout: shorter drops are packet loss
 _STATUS = re.compile(r"^/agent_(\d+)/status$")
 _LINK = re.compile(r"^/agent_(\d+)/neighbors/agent_(\d+)/(relative_pose|motion)$")
 _PER_STEP = re.compile(r"^(/agent_\d+/(motion|cmd|status)|/agent_0/gnss|/clock)$")
@@ -189,7 +189,7 @@ def load_run(bag: str | Path) -> RunData:
             if n is not None:
                 x[k, n], y[k, n], theta[k, n] = v.x, v.y, v.theta
                 error[k, n] = v.formation_error
-    gt_ns = np.array([g.header.stamp.sec * 1_000_000_000 + g.header.stamp.nanosec for g in truths], dtype=np.int64)
+    gt_ns = np.array([stamp_to_ns(g.header.stamp.sec, g.header.stamp.nanosec) for g in truths], dtype=np.int64)
     link_up: dict[tuple[int, int], np.ndarray] = {}
     for topic, values in stamps.items():
         match = _LINK.match(topic)

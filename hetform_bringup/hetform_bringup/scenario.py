@@ -22,7 +22,10 @@ from typing import Any, Callable, Iterable, Literal, Mapping
 
 import yaml
 
-from hetform_agent.controller import CONTROLLER_PRESETS, DEFAULT_PRESET, controller_preset
+from hetform_agent.common import LEADER_ID, LINK_TIMEOUT_PERIODS, MODES, PHI_FLOOR, PHI_PERIODS, Vec2, is_number
+from hetform_agent.controller import (
+    CONTROLLER_OPTIONS, CONTROLLER_PRESETS, DEFAULT_PRESET, LINEAR_LAWS, ControllerConfig, controller_preset,
+)
 from hetform_agent.guidance import GUIDANCE_KINDS
 from hetform_agent.expression import Expression, ExpressionError, format_number
 from hetform_agent.offsets import linear_offset_texts, rotating_offset_texts
@@ -33,17 +36,9 @@ from hetform_agent.vehicles import VEHICLE_KINDS, Vehicle, VehicleParameterError
 from hetform_sim.world import NO_NOISE, NOISE_PRESETS, SensorNoise
 
 Level = Literal["error", "warning"]
-Vec2 = tuple[float, float]
 Pose = tuple[float, float, float]
 
-LEADER_ID = 0
-"""The leader is always agent 0 (Sec. 2.3)."""
-
-LINEAR_LAWS = ("remark3", "paper")
-MODES = ("lockstep", "realtime")
 DEFAULT_CONTROL_RATE_HZ = 100.0
-DEFAULT_LINK_TIMEOUT_PERIODS = 3.0
-"""link_timeout_s defaults to this many control periods (docs/design.md#lost-links)."""
 DEFAULT_MAX_SUBSTEP_S = 0.001
 DEFAULT_AGENT_TIMEOUT_S = 5.0
 DEFAULT_COMMAND_TIMEOUT_PERIODS = 5.0
@@ -51,27 +46,21 @@ DEFAULT_COMMAND_TIMEOUT_PERIODS = 5.0
 ON_COMMAND_TIMEOUT = ("zero", "hold")
 DEFAULT_OMEGA_MAX_RAD_S = 2.0
 """omega_M of Sec. 4 (|omega_i| <= omega_M) for the k1 condition when a scenario gives none."""
-PHI_PERIODS = 5.0
-PHI_FLOOR = 0.01
-"""Default boundary layer phi = max(PHI_FLOOR, PHI_PERIODS * h): 0.05 at 100 Hz, 0.10 at 50 Hz,
-the paper's 0.01 at 1 kHz (docs/design.md#boundary-layer)."""
-DEFAULT_GAINS = {"lambda": -1.0, "k1": 3.0, "k2": 3.0, "c": 3.0, "omega_min": 0.1}
+DEFAULT_GAINS = {"lambda": ControllerConfig.lambda_, "k1": ControllerConfig.k1, "k2": ControllerConfig.k2,
+                 "c": ControllerConfig.c, "omega_min": ControllerConfig.omega_min}
 """Gains used where a scenario gives none; phi is rate-aware (see :func:`default_phi`)."""
 GAIN_KEYS = ("lambda", "k1", "k2", "c", "phi", "omega_min")
 DISTURBANCE_KEYS = ("delta_x", "delta_y", "delta_omega")
 CURRENT_KEY = "current_mps2"
 """``disturbance:`` key of a constant current: a sway force per unit mass on vessels [m/s^2]."""
-LOS_KEYS = ("los_k_l", "los_c_max", "los_t_max", "los_k_i", "los_e_i", "los_i_max")
+LOS_KEYS = tuple(key for key in CONTROLLER_OPTIONS if key.startswith("los_"))
 """``controller:`` gains of the LOS guidance (docs/guidance.md)."""
 _LOS_POSITIVE_KEYS = ("los_k_l", "los_c_max", "los_t_max", "los_e_i")
-CONTROLLER_OPTION_KEYS = ("switching", "disturbance_estimate", "estimate_lowpass_s", "heading_corrector",
-                          "accel_lowpass_s", "implicit_periods", "guidance") + LOS_KEYS
-"""``controller:`` keys besides ``preset``: the sampling options of docs/design.md#sampling-safe
-and the guidance (docs/guidance.md)."""
 NOISE_KEYS = ("heading_rad", "velocity_mps", "yaw_rate_rad_s", "acceleration_mps2", "yaw_acceleration_rad_s2",
               "relative_position_m", "relative_heading_rad")
 """``noise:`` keys besides ``preset``: standard deviations of :class:`hetform_sim.world.SensorNoise`."""
-FAULT_TYPES = ("link_break", "packet_loss", "delay", "stop_agent")
+STOP_AGENT = "stop_agent"
+FAULT_TYPES = ("link_break", "packet_loss", "delay", STOP_AGENT)
 PATH_TYPES = ("line", "sine", "circle", "expression", "waypoints")
 SCENARIO_SUFFIXES = (".yaml", ".yml")
 
@@ -421,6 +410,10 @@ class Scenario:
         """Every edge as (source j, target i, neighbour entry), in file order."""
         return tuple((n.id, a.id, n) for a in self.agents for n in a.neighbors)
 
+    def agent_stops(self) -> dict[int, float]:
+        """Agent id -> start [s] of its ``stop_agent`` fault: when its process is to end."""
+        return {f.agent: f.start_s for f in self.faults if f.kind == STOP_AGENT}
+
 
 # ---------------------------------------------------------------------------------------------
 # Loading
@@ -542,10 +535,6 @@ def _show(value: object) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def _is_number(value: object) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
 def _is_id(value: object) -> bool:
     return isinstance(value, int) and not isinstance(value, bool)
 
@@ -607,7 +596,7 @@ class _Parser:
 
     def number(self, value: object, where: str, *, positive: bool = False,
                nonnegative: bool = False) -> float | None:
-        if not _is_number(value):
+        if not is_number(value):
             self.error(where, f"must be a number, got {_show(value)}")
             return None
         number = float(value)
@@ -656,7 +645,7 @@ class _Parser:
 
     def expression(self, value: object, where: str) -> str | None:
         """An expression text in t (a number becomes its text)."""
-        if _is_number(value):
+        if is_number(value):
             try:
                 return format_number(value)  # type: ignore[arg-type]
             except ExpressionError as err:
@@ -726,7 +715,7 @@ class _Parser:
         rate = self.optional_number(m, "control_rate_hz", "timing", DEFAULT_CONTROL_RATE_HZ, positive=True)
         mode = self.string(m.get("mode", "lockstep"), "timing.mode", MODES) or "lockstep"
         link_timeout = self.optional_number(m, "link_timeout_s", "timing",
-                                            DEFAULT_LINK_TIMEOUT_PERIODS / rate, positive=True)
+                                            LINK_TIMEOUT_PERIODS / rate, positive=True)
         substep = self.optional_number(m, "max_substep_s", "timing", DEFAULT_MAX_SUBSTEP_S, positive=True)
         agent_timeout = self.optional_number(m, "agent_timeout_s", "timing", DEFAULT_AGENT_TIMEOUT_S,
                                              positive=True)
@@ -768,7 +757,7 @@ class _Parser:
         if isinstance(params, str):
             set_name = params
         elif isinstance(params, dict):
-            bad = [k for k, v in params.items() if not _is_number(v)]
+            bad = [k for k, v in params.items() if not is_number(v)]
             for key in bad:
                 self.error(f"{where}.parameters.{key}", f"must be a number, got {_show(params[key])}")
             if bad:
@@ -842,7 +831,7 @@ class _Parser:
 
     def controller_keys(self, value: object, where: str) -> dict[str, Any]:
         """The valid keys of a ``controller:`` section (merged over the enclosing one by the caller)."""
-        m = self.mapping(value, where, optional=("preset",) + CONTROLLER_OPTION_KEYS)
+        m = self.mapping(value, where, optional=("preset",) + CONTROLLER_OPTIONS)
         if m is None:
             return {}
         given: dict[str, Any] = {}
@@ -871,7 +860,7 @@ class _Parser:
                     self.error(at, f"must be at least 1 (1: deadbeat), got {format_number(number)}")
                 elif number is not None:
                     given[key] = number
-            elif key in CONTROLLER_OPTION_KEYS:
+            elif key in CONTROLLER_OPTIONS:
                 number = self.number(item, at, nonnegative=True)
                 if number is not None:
                     given[key] = number
@@ -1166,7 +1155,7 @@ class _Parser:
             x, y = self.expression(value[0], _item(where, 0)), self.expression(value[1], _item(where, 1))
             if x is None or y is None:
                 return None
-            form = "constant" if _is_number(value[0]) and _is_number(value[1]) else "expression"
+            form = "constant" if is_number(value[0]) and is_number(value[1]) else "expression"
             return OffsetSpec(form, x, y)
         if not isinstance(value, dict):
             self.error(where, f"must be [x, y] or a mapping with a type, got {_show(value)}")
@@ -1236,7 +1225,7 @@ class _Parser:
         kind = self.string(value["type"], f"{where}.type", FAULT_TYPES)
         if kind is None:
             return None
-        if kind == "stop_agent":
+        if kind == STOP_AGENT:
             if self.mapping(value, where, required=("type", "id", "at_s")) is None:
                 return None
             agent = self.integer(value["id"], f"{where}.id") if "id" in value else None
@@ -1246,7 +1235,7 @@ class _Parser:
                 return None
             if agent is None or start is None:
                 return None
-            return Fault("stop_agent", where, start, agent=agent)
+            return Fault(STOP_AGENT, where, start, agent=agent)
         amount_key = _FAULT_AMOUNTS[kind]
         required = ("type", "edge") + (("at_s",) if kind == "link_break" else ()) + tuple(
             k for k in (amount_key,) if k)
@@ -1338,7 +1327,7 @@ _PATH_READERS: dict[str, Callable[[_Parser, dict, str], PathSpec | None]] = {
 def _controller_spec(keys: Mapping[str, Any]) -> ControllerSpec:
     """A ``controller:`` section (global keys merged with an agent's) as a ControllerSpec."""
     return ControllerSpec(keys.get("preset", DEFAULT_PRESET),
-                          tuple((key, keys[key]) for key in CONTROLLER_OPTION_KEYS if key in keys))
+                          tuple((key, keys[key]) for key in CONTROLLER_OPTIONS if key in keys))
 
 
 def _sensor_noise(keys: Mapping[str, Any]) -> SensorNoise:
@@ -1358,7 +1347,7 @@ def _unknown_key(key: object, known: tuple[str, ...]) -> tuple[str, str | None]:
 
 
 __all__ = [
-    "Agent", "Bounds", "ControllerSpec", "Disturbance", "Fault", "Gains", "LEADER_ID", "Leader", "Neighbor",
+    "Agent", "Bounds", "ControllerSpec", "Disturbance", "Fault", "Gains", "Leader", "Neighbor",
     "OffsetSpec", "PathSpec", "Pattern", "Problem", "Record", "Scenario", "ScenarioError",
     "Simulation", "Timing", "VehicleSpec", "default_phi", "describe_ids", "load", "loads",
     "resolve", "shipped_scenarios",

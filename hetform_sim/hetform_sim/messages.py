@@ -14,9 +14,11 @@ from rosgraph_msgs.msg import Clock
 
 from hetform_msgs.msg import BodyMotion, ControlInput, GroundTruth, RelativePose, RunStats, VehicleState
 
+from hetform_agent.common import LEADER_ID, ns_to_stamp
+
 from .markers import VehiclePose
 from .timekeeping import AgentTiming, RunTiming
-from .world import LEADER_ID, LinkSample, MotionSample, VehicleTruth
+from .world import LinkSample, MotionSample, VehicleTruth
 
 WORLD_FRAME = "world"
 
@@ -31,7 +33,7 @@ def base_link(agent_id: int) -> str:
 
 def stamp_of(t: float) -> Stamp:
     """(sec, nanosec) of a sample time t >= 0 [s], rounded to the nearest nanosecond."""
-    return divmod(round(t * 1e9), 1_000_000_000)
+    return ns_to_stamp(round(t * 1e9))
 
 
 def time_of(stamp: Time) -> Stamp:

@@ -74,6 +74,10 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from visualization_msgs.msg import MarkerArray
 
 from hetform_agent import topics
+from hetform_agent.common import (
+    EXIT_BAD_PARAMETERS, EXIT_DIVERGED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, LEADER_ID,
+    stamp_to_ns,
+)
 from hetform_agent.executors import make_executor, spin_until_done
 from hetform_msgs.msg import AgentEvent, BodyMotion, ControlInput, GroundTruth, RelativePose, RunStats
 
@@ -84,14 +88,7 @@ from .messages import (clock_message, commanded_actuators, fill_gnss, fill_groun
                        relative_pose_message, run_stats_message, set_stamp, stamp_of)
 from .parameters import SimulatorParameterError, read_settings, read_world
 from .timekeeping import DEFAULT_TOLERANCE_PERIODS, CommandLedger, Deadlines, RunTiming, run_timing
-from .world import LEADER_ID, CommandRejected, Divergence, World, WorldConfigError
-
-EXIT_OK = 0
-EXIT_FAILED = 1
-"""The run could not start (startup timeout)."""
-EXIT_BAD_PARAMETERS = 2
-EXIT_DIVERGED = 3
-EXIT_INTERRUPTED = 130
+from .world import CommandRejected, Divergence, World, WorldConfigError
 
 _TICK_S = 0.02
 """Wall period of the bookkeeping timer (start gate, re-sends, timeouts) [s]."""
@@ -417,7 +414,7 @@ class SimulatorNode(Node):
         if self.phase is not Phase.RUNNING:
             return
         stamp = msg.header.stamp
-        newest = self._ledger.received(agent_id, round((stamp.sec * 1_000_000_000 + stamp.nanosec) / self._period_ns),
+        newest = self._ledger.received(agent_id, round(stamp_to_ns(stamp.sec, stamp.nanosec) / self._period_ns),
                                        time.monotonic_ns())
         if not self._lockstep:
             # A real actuator applies whatever it received last: an on-time command, else the
@@ -436,7 +433,7 @@ class SimulatorNode(Node):
                 self._try_advance()
 
     def _on_progress(self, name: str, msg: ClockMsg) -> None:
-        step = round((msg.clock.sec * 1_000_000_000 + msg.clock.nanosec) / self._period_ns)
+        step = round(stamp_to_ns(msg.clock.sec, msg.clock.nanosec) / self._period_ns)
         if self._gate.report(name, step):
             self.get_logger().info(f"participant {name} is reporting again")
         if self.phase is Phase.RUNNING and self._lockstep:

@@ -17,13 +17,13 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 from rcl_interfaces.msg import ParameterDescriptor
 
-from hetform_agent.common import MODES
+from hetform_agent.common import LEADER_ID, MODES, is_number
 from hetform_agent.expression import ExpressionError
 from hetform_agent.offsets import Offset
 from hetform_agent.paths import PathError, make_path
 from hetform_agent.vehicles import VEHICLE_KINDS, VehicleParameterError, make_vehicle
 
-from .world import (COMMAND_TIMEOUT_ACTIONS, LEADER_ID, AgentConfig, EdgeConfig, FaultConfig, LeaderConfig, SensorNoise,
+from .world import (COMMAND_TIMEOUT_ACTIONS, AgentConfig, EdgeConfig, FaultConfig, LeaderConfig, SensorNoise,
                     WorldConfig)
 
 if TYPE_CHECKING:  # the ROS-free loop reads a plain mapping and must not load rclpy's node
@@ -86,10 +86,6 @@ class RunSettings:
         return max(1, round(self.control_rate_hz / self.markers_rate_hz))
 
 
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
 class _Reader:
     """Declares each parameter on first read (of a node) and coerces its value.
 
@@ -123,7 +119,7 @@ class _Reader:
         return convert(value)
 
     def number(self, name: str, default: Any = _REQUIRED) -> float:
-        return self._get(name, default, lambda v: _is_number(v) and math.isfinite(v), "a finite number", float)
+        return self._get(name, default, lambda v: is_number(v) and math.isfinite(v), "a finite number", float)
 
     def integer(self, name: str, default: Any = _REQUIRED) -> int:
         return self._get(name, default, lambda v: isinstance(v, int) and not isinstance(v, bool), "an integer", int)
@@ -133,7 +129,7 @@ class _Reader:
 
     def numbers(self, name: str, default: Any = ()) -> tuple[float, ...]:
         return self._get(name, default, lambda v: not isinstance(v, str) and all(
-            _is_number(x) and math.isfinite(x) for x in v), "a list of finite numbers",
+            is_number(x) and math.isfinite(x) for x in v), "a list of finite numbers",
             lambda v: tuple(float(x) for x in v))
 
     def integers(self, name: str, default: Any = ()) -> tuple[int, ...]:

@@ -47,15 +47,13 @@ from typing import Any, Callable, Literal, Mapping, NamedTuple, Sequence
 
 import numpy as np
 
+from hetform_agent.common import LEADER_ID
 from hetform_agent.expression import Expression, ExpressionError
 from hetform_agent.offsets import Offset
 from hetform_agent.paths import reference_motion, wrap_angle
 from hetform_agent.vehicles import State, Vehicle
 
 from .plant import integrate
-
-LEADER_ID = 0
-"""The group leader's id (Sec. 2.3)."""
 
 FAULT_KINDS = ("break", "loss", "delay")
 COMMAND_TIMEOUT_ACTIONS = ("zero", "hold")

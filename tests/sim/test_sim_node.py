@@ -18,8 +18,9 @@ from standin import (StandinAgent, StandinRecorder, nan_at, overrides, stamp_sec
 from visualization_msgs.msg import MarkerArray
 
 from hetform_agent import topics
+from hetform_agent.common import EXIT_DIVERGED, EXIT_FAILED, EXIT_OK
 from hetform_bringup.testing import BackgroundExecutor, isolated_context, wait_for
-from hetform_sim.node import EXIT_DIVERGED, EXIT_FAILED, EXIT_OK, Phase, SimulatorNode
+from hetform_sim.node import Phase, SimulatorNode
 
 pytestmark = pytest.mark.slow
 
