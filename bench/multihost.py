@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hetform_agent.common import MODES
 from hetform_bringup.bag import BagReader
 from hetform_bringup.check import load_checked
 from hetform_bringup.latency import LatencyStats, bag_latencies
@@ -61,7 +62,7 @@ def main() -> None:
           f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}")
     truths = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for mode in ("lockstep", "realtime"):
+        for mode in MODES:
             for label, extra in (("1 host", []), (f"{args.hosts} hosts", ["--hosts", str(args.hosts), "--discovery",
                                                                           args.discovery])):
                 run_dir = Path(tmp) / f"{mode}-{label.replace(' ', '_')}"

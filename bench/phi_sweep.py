@@ -19,7 +19,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "agent"))
 
 from closed_loop_support import PAPER_DISTURBANCE, rms, run  # noqa: E402
 
-from hetform_agent.controller import ControllerConfig, ControlOutput, FormationController  # noqa: E402
+from hetform_agent.controller import LINEAR_LAWS, ControllerConfig, ControlOutput, FormationController  # noqa: E402
 from hetform_agent.offsets import Offset  # noqa: E402
 from hetform_agent.paths import circle_path  # noqa: E402
 from hetform_agent.vehicles import make_vehicle  # noqa: E402
@@ -69,7 +69,7 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=60.0, help="simulated time [s]")
     parser.add_argument("--settle", type=float, default=30.0, help="start of the RMS window [s]")
     parser.add_argument("--period", type=float, default=0.01, help="control period [s]")
-    parser.add_argument("--law", default="remark3", choices=("remark3", "paper"))
+    parser.add_argument("--law", default="remark3", choices=LINEAR_LAWS)
     parser.add_argument("--phi", type=float, nargs="+", default=[0.01, 0.05, 0.1])
     args = parser.parse_args()
     k1 = ControllerConfig({0: (1.0, Offset.constant(0.0, 0.0))}).k1
