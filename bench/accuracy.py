@@ -1,7 +1,7 @@
 """Formation accuracy of the controller presets at realistic control rates, with and without sensor noise.
 
 For example1_pentagram and example2_triangle, lockstep at 100 Hz and 50 Hz, with no noise and with
-the scenario key ``noise: {preset: realistic}`` (hetform_sim.world.REALISTIC_NOISE on every vehicle),
+the scenario key ``noise: {preset: realistic}`` (hetform_sim.world_config.REALISTIC_NOISE on every vehicle),
 it runs the scenario without ROS (``hetform_bringup.plain_loop``: the nodes' own parameter parsing,
 the world and the controller cores in one lockstep loop) and prints one table computed from the
 world's ground truth (|e_i| of Eq. (5), weights in force):

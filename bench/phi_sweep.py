@@ -23,7 +23,8 @@ from hetform_agent.controller import LINEAR_LAWS, ControllerConfig, ControlOutpu
 from hetform_agent.offsets import Offset  # noqa: E402
 from hetform_agent.paths import circle_path  # noqa: E402
 from hetform_agent.vehicles import make_vehicle  # noqa: E402
-from hetform_sim.world import AgentConfig, Divergence, EdgeConfig, LeaderConfig, World, WorldConfig  # noqa: E402
+from hetform_sim.world import Divergence, World  # noqa: E402
+from hetform_sim.world_config import AgentConfig, EdgeConfig, LeaderConfig, WorldConfig  # noqa: E402
 
 
 class TimedController:

@@ -21,7 +21,7 @@ from typing import Any, Sequence
 import yaml
 
 from hetform_agent.common import LEADER_ID
-from hetform_sim.world import SensorNoise
+from hetform_sim.world_config import SensorNoise
 
 from .scenario import NOISE_KEYS, ControllerSpec, Gains, PathSpec, Scenario, VehicleSpec
 

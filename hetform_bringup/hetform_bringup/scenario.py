@@ -33,7 +33,7 @@ from hetform_agent.paths import PathError, WaypointPath, circle_path, line_path,
 from hetform_agent.paths import Path as ReferencePath
 from hetform_agent.switching import SWITCHING_KINDS
 from hetform_agent.vehicles import VEHICLE_KINDS, Vehicle, VehicleParameterError, make_vehicle
-from hetform_sim.world import NO_NOISE, NOISE_PRESETS, SensorNoise
+from hetform_sim.world_config import NO_NOISE, NOISE_PRESETS, SensorNoise
 
 Level = Literal["error", "warning"]
 Pose = tuple[float, float, float]
@@ -58,7 +58,7 @@ LOS_KEYS = tuple(key for key in CONTROLLER_OPTIONS if key.startswith("los_"))
 _LOS_POSITIVE_KEYS = ("los_k_l", "los_c_max", "los_t_max", "los_e_i")
 NOISE_KEYS = ("heading_rad", "velocity_mps", "yaw_rate_rad_s", "acceleration_mps2", "yaw_acceleration_rad_s2",
               "relative_position_m", "relative_heading_rad")
-"""``noise:`` keys besides ``preset``: standard deviations of :class:`hetform_sim.world.SensorNoise`."""
+"""``noise:`` keys besides ``preset``: standard deviations of :class:`hetform_sim.world_config.SensorNoise`."""
 STOP_AGENT = "stop_agent"
 FAULT_TYPES = ("link_break", "packet_loss", "delay", STOP_AGENT)
 PATH_TYPES = ("line", "sine", "circle", "expression", "waypoints")

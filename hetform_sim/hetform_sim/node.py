@@ -88,7 +88,8 @@ from .messages import (clock_message, commanded_actuators, fill_gnss, fill_groun
                        relative_pose_message, run_stats_message, set_stamp, stamp_of)
 from .parameters import SimulatorParameterError, read_settings, read_world
 from .timekeeping import DEFAULT_TOLERANCE_PERIODS, CommandLedger, Deadlines, RunTiming, run_timing
-from .world import CommandRejected, Divergence, World, WorldConfigError
+from .world import CommandRejected, Divergence, World
+from .world_config import WorldConfigError
 
 _TICK_S = 0.02
 """Wall period of the bookkeeping timer (start gate, re-sends, timeouts) [s]."""

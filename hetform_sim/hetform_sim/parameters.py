@@ -23,8 +23,8 @@ from hetform_agent.offsets import Offset
 from hetform_agent.paths import PathError, make_path
 from hetform_agent.vehicles import VEHICLE_KINDS, VehicleParameterError, make_vehicle
 
-from .world import (COMMAND_TIMEOUT_ACTIONS, AgentConfig, EdgeConfig, FaultConfig, LeaderConfig, SensorNoise,
-                    WorldConfig)
+from .world_config import (COMMAND_TIMEOUT_ACTIONS, AgentConfig, EdgeConfig, FaultConfig, LeaderConfig, SensorNoise,
+                           WorldConfig)
 
 if TYPE_CHECKING:  # the ROS-free loop reads a plain mapping and must not load rclpy's node
     from rclpy.node import Node

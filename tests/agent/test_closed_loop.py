@@ -13,7 +13,8 @@ from hetform_agent.controller import ControllerConfig, FormationController, Mode
 from hetform_agent.offsets import Offset
 from hetform_agent.paths import circle_path
 from hetform_agent.vehicles import make_vehicle
-from hetform_sim.world import AgentConfig, EdgeConfig, FaultConfig, LeaderConfig, World, WorldConfig
+from hetform_sim.world import World
+from hetform_sim.world_config import AgentConfig, EdgeConfig, FaultConfig, LeaderConfig, WorldConfig
 
 pytestmark = pytest.mark.slow  # closed-loop runs of whole small formations
 PATH = circle_path(4.0, 0.5)

@@ -17,7 +17,8 @@ from hetform_agent.controller import ControllerConfig, ControllerConfigError, Fo
 from hetform_agent.offsets import Offset
 from hetform_agent.paths import circle_path
 from hetform_agent.vehicles import make_vehicle
-from hetform_sim.world import AgentConfig, EdgeConfig, LeaderConfig, World, WorldConfig
+from hetform_sim.world import World
+from hetform_sim.world_config import AgentConfig, EdgeConfig, LeaderConfig, WorldConfig
 
 pytestmark = pytest.mark.slow  # closed-loop runs of whole small formations
 BEHIND = Offset.constant(-2.0, 0.0)

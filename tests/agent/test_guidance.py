@@ -153,7 +153,8 @@ def test_on_a_straight_line_a_small_lateral_error_decays_at_the_rate_k_l(kind, p
     from hetform_agent.controller import FormationController, controller_preset
     from hetform_agent.paths import line_path
     from hetform_agent.vehicles import make_vehicle
-    from hetform_sim.world import AgentConfig, EdgeConfig, LeaderConfig, World, WorldConfig
+    from hetform_sim.world import World
+    from hetform_sim.world_config import AgentConfig, EdgeConfig, LeaderConfig, WorldConfig
 
     def lateral_errors(guidance: str) -> np.ndarray:
         offset = Offset.constant(-2.0, 2.0)

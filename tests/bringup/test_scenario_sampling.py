@@ -7,7 +7,7 @@ from hetform_agent.controller import CONTROLLER_PRESETS, DEFAULT_PRESET
 from hetform_bringup import scenario as S
 from hetform_bringup.params import agent_parameters, simulator_parameters
 from hetform_bringup.plain_loop import build
-from hetform_sim.world import NO_NOISE, REALISTIC_NOISE, SensorNoise
+from hetform_sim.world_config import NO_NOISE, REALISTIC_NOISE, SensorNoise
 
 BASE = """
 vehicles:

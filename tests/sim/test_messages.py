@@ -8,7 +8,8 @@ from hetform_agent.vehicles import make_vehicle
 from hetform_sim.messages import (commanded_actuators, fill_ground_truth, fill_motion, fill_relative_pose,
                                   ground_truth_message, marker_poses, motion_message, relative_pose_message,
                                   stamp_of)
-from hetform_sim.world import AgentConfig, EdgeConfig, World, WorldConfig
+from hetform_sim.world import World
+from hetform_sim.world_config import AgentConfig, EdgeConfig, WorldConfig
 from hetform_msgs.msg import ControlInput
 
 

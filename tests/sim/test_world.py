@@ -12,9 +12,9 @@ from hetform_agent.offsets import Offset
 from hetform_agent.paths import line_path, reference_motion, sine_path
 from hetform_agent.vehicles import VesselDiagonal, make_vehicle
 from hetform_sim.plant import integrate
-from hetform_sim.world import (NO_NOISE, NOISE_PRESETS, REALISTIC_NOISE, AgentConfig, CommandRejected, Divergence,
-                               EdgeConfig, FaultConfig, LeaderConfig, SensorNoise, World, WorldConfig,
-                               WorldConfigError, WorldError)
+from hetform_sim.world import CommandRejected, Divergence, World, WorldError
+from hetform_sim.world_config import (NO_NOISE, NOISE_PRESETS, REALISTIC_NOISE, AgentConfig, EdgeConfig, FaultConfig,
+                                      LeaderConfig, SensorNoise, WorldConfig, WorldConfigError)
 
 VESSEL = make_vehicle("vessel_diagonal", "eq29")
 ROBOT = make_vehicle("diff_drive", "eq31")
