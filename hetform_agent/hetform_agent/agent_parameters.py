@@ -2,7 +2,7 @@
 
 :data:`PARAMETERS` is the table the node declares (name, ROS parameter type name, default,
 description); :func:`build_setup` validates the values, whoever supplies them: the node
-(``hetform_agent.node``) or the ROS-free loop (``hetform_bringup.plain_loop``), which so build
+(``hetform_agent.node``) or the ROS-free loop (``hetform_bringup.plain_loop``), so both build
 the very same controller.
 """
 from __future__ import annotations
