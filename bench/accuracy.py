@@ -13,7 +13,7 @@ world's ground truth (|e_i| of Eq. (5), weights in force):
 
 Variants (the scenario's ``controller:`` section): the presets ``paper`` (tanh(./phi), phi
 rate-aware: 0.05 at 100 Hz, 0.10 at 50 Hz), ``precise`` (deadbeat implicit switching + disturbance
-estimate + heading corrector) and ``robust`` (``precise`` with the neighbours' acceleration low-pass,
+estimate + heading corrector) and ``robust`` (``precise`` with the neighbors' acceleration low-pass,
 a low-passed estimate and a 4-period implicit horizon); under noise also ``paper`` and ``precise``
 with only the acceleration low-pass (``+lp``, accel_lowpass_s = LOWPASS_S). Each variant runs
 under every ``--guidance`` (the ``guidance`` column, docs/guidance.md): ``none`` (the paper's
@@ -46,7 +46,7 @@ REPORT_TIMES_S = (25.0, 30.0, 45.0, 60.0)
 WINDOW_S = 5.0
 SETTLE_M = (0.1, 0.01)
 LOWPASS_S = 0.1
-"""Time constant of the neighbours' acceleration low-pass in the ``+lp`` variants [s]."""
+"""Time constant of the neighbors' acceleration low-pass in the ``+lp`` variants [s]."""
 
 
 def controller_section(variant: str, guidance: str) -> dict[str, Any]:

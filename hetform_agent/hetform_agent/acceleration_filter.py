@@ -1,10 +1,10 @@
-"""Low-pass on the neighbours' broadcast accelerations before the fusion of Eq. (6).
+"""Low-pass on the neighbors' broadcast accelerations before the fusion of Eq. (6).
 
 docs/design.md#noise: a vessel's feasible heading is algebraic in pbar'' (ODE (7) with
-a_y = 0), i.e. in its neighbours' accelerations, and its omegabar' is a numerical derivative of
+a_y = 0), i.e. in its neighbors' accelerations, and its omegabar' is a numerical derivative of
 that; a robot's omegabar = vbar_y / d is algebraic in pbar'. Sensor noise, and the real jitter of
-a neighbour that acts on its own noisy sensing, therefore reach tau2 of Eq. (13) amplified by 1/h
-or 1/d. Per neighbour, in the world frame (pdot_j, pddot_j of Eq. (6)), with a time constant tau:
+a neighbor that acts on its own noisy sensing, therefore reach tau2 of Eq. (13) amplified by 1/h
+or 1/d. Per neighbor, in the world frame (pdot_j, pddot_j of Eq. (6)), with a time constant tau:
 
 - the acceleration goes through a critically damped tracking loop (a "type-2" low-pass),
   a_f' = j_f + (2/tau) (pddot_j - a_f), j_f' = (pddot_j - a_f) / tau^2, i.e.
@@ -16,7 +16,7 @@ or 1/d. Per neighbour, in the world frame (pdot_j, pddot_j of Eq. (6)), with a t
   variance, and a velocity that a_f explains passes unchanged.
 
 Backward Euler throughout (unconditionally stable). The price of the filter is its response to
-the fast part of the neighbours' motion, which costs noise-free accuracy (bench/accuracy.py).
+the fast part of the neighbors' motion, which costs noise-free accuracy (bench/accuracy.py).
 """
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ import math
 from typing import Mapping
 
 from .common import Vec2
-from .neighbours import NeighbourSample, neighbour_world_motion
+from .neighbors import NeighborSample, neighbor_world_motion
 
 
 
@@ -34,9 +34,9 @@ class AccelerationFilterError(ValueError):
 
 
 class AccelerationLowPass:
-    """The per-neighbour world-frame filter of the module docstring.
+    """The per-neighbor world-frame filter of the module docstring.
 
-    A neighbour's filter starts at its first sample in use (so a neighbour that returns after a
+    A neighbor's filter starts at its first sample in use (so a neighbor that returns after a
     drop brings no stale memory) and is forgotten when it is no longer in use; tau = 0 passes the
     samples through unchanged.
     """
@@ -49,16 +49,16 @@ class AccelerationLowPass:
         self._state: dict[int, tuple[Vec2, Vec2, Vec2]] = {}
 
     def reset(self) -> None:
-        """Forget every neighbour (the next samples start their filters afresh)."""
+        """Forget every neighbor (the next samples start their filters afresh)."""
         self._state.clear()
 
-    def filter(self, samples: Mapping[int, NeighbourSample], h: float) -> dict[int, NeighbourSample]:
+    def filter(self, samples: Mapping[int, NeighborSample], h: float) -> dict[int, NeighborSample]:
         """The samples in use with their velocity and acceleration filtered.
 
-        :param samples: the neighbours in use at this step, by id.
+        :param samples: the neighbors in use at this step, by id.
         :param h: time since the previous step [s]; h <= 0 holds the filters.
         :returns: the same samples with v_x, v_y, dv_x, dv_y replaced so that
-            :func:`~hetform_agent.neighbours.neighbour_world_motion` gives the filtered world
+            :func:`~hetform_agent.neighbors.neighbor_world_motion` gives the filtered world
             velocity and acceleration (heading, omega, the pose and domega unchanged).
         """
         if self._tau_s == 0.0:
@@ -68,9 +68,9 @@ class AccelerationLowPass:
         # Backward Euler of the tracking loop: with q = a_f + h j_f, a_f <- q + c (a - q).
         c = (2.0 * h / tau + (h / tau) ** 2) / (1.0 + 2.0 * h / tau + (h / tau) ** 2) if h > 0.0 else 0.0
         state: dict[int, tuple[Vec2, Vec2, Vec2]] = {}
-        out: dict[int, NeighbourSample] = {}
+        out: dict[int, NeighborSample] = {}
         for j, sample in samples.items():
-            (v_x, v_y), (a_x, a_y) = neighbour_world_motion(sample)
+            (v_x, v_y), (a_x, a_y) = neighbor_world_motion(sample)
             last = self._state.get(j)
             if last is None:
                 jerk = (0.0, 0.0)
@@ -89,7 +89,7 @@ class AccelerationLowPass:
         return out
 
 
-def _with_world_motion(sample: NeighbourSample, velocity: Vec2, acceleration: Vec2) -> NeighbourSample:
+def _with_world_motion(sample: NeighborSample, velocity: Vec2, acceleration: Vec2) -> NeighborSample:
     """The sample with body motion whose world velocity and acceleration are the given ones.
 
     Inverts pdot = R(theta) v and pddot = R(theta) (dv_x - omega v_y, dv_y + omega v_x).

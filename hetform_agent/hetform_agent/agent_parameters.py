@@ -32,10 +32,10 @@ _CONFIG_DEFAULTS = {f.name: f.default for f in fields(ControllerConfig)}
 PARAMETERS: tuple[tuple[str, str, Any, str], ...] = (
     ("role", "string", "follower", "'follower', or 'leader' (agent 0: tracks path.* with GNSS)"),
     ("vehicle.kind", "string", None, f"vehicle model: {', '.join(VEHICLE_KINDS)}"),
-    ("neighbors", "integer_array", None, "ids j of the neighbours N_i (a follower needs at least one)"),
-    ("weights", "double_array", None, "w_ij > 0 per neighbour, renormalised over those in use (Eq. 6)"),
-    ("offsets_x", "string_array", None, "d^x_ij(t) per neighbour, an expression in t [m] (Eq. 5)"),
-    ("offsets_y", "string_array", None, "d^y_ij(t) per neighbour, an expression in t [m] (Eq. 5)"),
+    ("neighbors", "integer_array", None, "ids j of the neighbors N_i (a follower needs at least one)"),
+    ("weights", "double_array", None, "w_ij > 0 per neighbor, renormalised over those in use (Eq. 6)"),
+    ("offsets_x", "string_array", None, "d^x_ij(t) per neighbor, an expression in t [m] (Eq. 5)"),
+    ("offsets_y", "string_array", None, "d^y_ij(t) per neighbor, an expression in t [m] (Eq. 5)"),
     ("gains.lambda", "double", _CONFIG_DEFAULTS["lambda_"], "lambda < 0 of the error transform, Eq. (8)"),
     ("gains.k1", "double", _CONFIG_DEFAULTS["k1"], "k1 of u1, Eq. (25) / Remark 3"),
     ("gains.k2", "double", _CONFIG_DEFAULTS["k2"], "k2 of u2, Eq. (21)"),
@@ -46,7 +46,7 @@ PARAMETERS: tuple[tuple[str, str, Any, str], ...] = (
     ("linear_law", "string", _CONFIG_DEFAULTS["linear_law"], "'remark3' (default) or 'paper' (Eq. 25)"),
     ("control_rate_hz", "double", 100.0, "control rate [Hz] (h of the sampled laws)"),
     ("mode", "string", "lockstep", f"one of {', '.join(MODES)} (docs/design.md#time)"),
-    ("link_timeout_s", "double", None, "hold time of a silent neighbour [s]; unset: 3 control periods"),
+    ("link_timeout_s", "double", None, "hold time of a silent neighbor [s]; unset: 3 control periods"),
     ("limits.actuator_min", "double_array", None, "lower physical input limits, 2 values or empty (none)"),
     ("limits.actuator_max", "double_array", None, "upper physical input limits, 2 values or empty (none)"),
     ("controller.preset", "string", DEFAULT_PRESET,
@@ -57,7 +57,7 @@ PARAMETERS: tuple[tuple[str, str, Any, str], ...] = (
     ("controller.estimate_lowpass_s", "double", None, "low-pass on the estimate [s], 0 = none; unset: the preset's"),
     ("controller.heading_corrector", "bool", None, "pbar'' interpolated over ODE (7)'s period; unset: the preset's"),
     ("controller.accel_lowpass_s", "double", None,
-     "low-pass on the neighbours' accelerations [s], 0 = none; unset: the preset's"),
+     "low-pass on the neighbors' accelerations [s], 0 = none; unset: the preset's"),
     ("controller.implicit_periods", "double", None,
      "horizon of the implicit term in control periods, >= 1 (1: deadbeat); unset: the preset's"),
     ("controller.guidance", "string", None,
@@ -85,8 +85,8 @@ CHECKED_PREFIXES = ("vehicle.", "gains.", "limits.", "path.", "controller.")
 class AgentSetup:
     """A validated agent: what the node builds from its parameters.
 
-    neighbour_ids: the neighbours whose links it subscribes to (empty for the leader, whose
-    one neighbour, the path reference, is computed on board).
+    neighbor_ids: the neighbors whose links it subscribes to (empty for the leader, whose
+    one neighbor, the path reference, is computed on board).
     """
 
     agent_id: int
@@ -96,7 +96,7 @@ class AgentSetup:
     path: Path | None
     mode: str
     control_rate_hz: float
-    neighbour_ids: tuple[int, ...]
+    neighbor_ids: tuple[int, ...]
 
 
 def _limit(values: dict[str, Any], name: str) -> tuple[float, float] | None:
@@ -108,24 +108,24 @@ def _limit(values: dict[str, Any], name: str) -> tuple[float, float] | None:
     return (float(limit[0]), float(limit[1]))
 
 
-def _neighbours(agent_id: int, values: dict[str, Any]) -> dict[int, tuple[float, Offset]]:
-    """N_i with weights and offsets from the per-neighbour parameter arrays."""
+def _neighbors(agent_id: int, values: dict[str, Any]) -> dict[int, tuple[float, Offset]]:
+    """N_i with weights and offsets from the per-neighbor parameter arrays."""
     ids = [int(j) for j in values.get("neighbors") or ()]
     if not ids:
-        raise AgentConfigError("neighbors is empty: a follower needs at least one neighbour")
+        raise AgentConfigError("neighbors is empty: a follower needs at least one neighbor")
     if len(set(ids)) != len(ids) or agent_id in ids or min(ids) < 0:
         raise AgentConfigError(f"neighbors {ids} must be distinct ids >= 0 other than the agent's own {agent_id}")
     arrays = {name: list(values.get(name) or ()) for name in ("weights", "offsets_x", "offsets_y")}
     for name, array in arrays.items():
         if len(array) != len(ids):
             raise AgentConfigError(f"{name} has {len(array)} entries for {len(ids)} neighbors")
-    neighbours = {}
+    neighbors = {}
     for j, weight, x_text, y_text in zip(ids, arrays["weights"], arrays["offsets_x"], arrays["offsets_y"]):
         try:
-            neighbours[j] = (float(weight), Offset.from_strings(x_text, y_text))
+            neighbors[j] = (float(weight), Offset.from_strings(x_text, y_text))
         except ExpressionError as err:
-            raise AgentConfigError(f"offset of neighbour {j}: {err}") from None
-    return neighbours
+            raise AgentConfigError(f"offset of neighbor {j}: {err}") from None
+    return neighbors
 
 
 def build_setup(agent_id: int, values: Mapping[str, Any]) -> AgentSetup:
@@ -160,17 +160,17 @@ def build_setup(agent_id: int, values: Mapping[str, Any]) -> AgentSetup:
     path = None
     if role == "leader":
         if values.get("neighbors"):
-            raise AgentConfigError("a leader takes no neighbors: its one neighbour is its path reference")
+            raise AgentConfigError("a leader takes no neighbors: its one neighbor is its path reference")
         try:
             path = make_path(values["path.type"], **{k[len("path."):]: v for k, v in values.items()
                                                         if k.startswith("path.") and k != "path.type"})
         except PathError as err:
             raise AgentConfigError(str(err)) from None
-        neighbours = {REFERENCE_ID: (1.0, Offset.constant(0.0, 0.0))}
-        neighbour_ids: tuple[int, ...] = ()
+        neighbors = {REFERENCE_ID: (1.0, Offset.constant(0.0, 0.0))}
+        neighbor_ids: tuple[int, ...] = ()
     else:
-        neighbours = _neighbours(agent_id, values)
-        neighbour_ids = tuple(sorted(neighbours))
+        neighbors = _neighbors(agent_id, values)
+        neighbor_ids = tuple(sorted(neighbors))
     phi = values.get("gains.phi")
     timeout = values.get("link_timeout_s")
     try:
@@ -181,7 +181,7 @@ def build_setup(agent_id: int, values: Mapping[str, Any]) -> AgentSetup:
                     if values.get(f"controller.{name}") is not None})
     try:
         config = ControllerConfig(
-            neighbours=neighbours, lambda_=values["gains.lambda"], k1=values["gains.k1"], k2=values["gains.k2"],
+            neighbors=neighbors, lambda_=values["gains.lambda"], k1=values["gains.k1"], k2=values["gains.k2"],
             c=values["gains.c"], phi=max(PHI_FLOOR, PHI_PERIODS * period) if phi is None else phi,
             linear_law=values["linear_law"], omega_min=values["gains.omega_min"], control_period_s=period,
             link_timeout_s=LINK_TIMEOUT_PERIODS * period if timeout is None else timeout,
@@ -189,7 +189,7 @@ def build_setup(agent_id: int, values: Mapping[str, Any]) -> AgentSetup:
             **options)
     except ControllerConfigError as err:
         raise AgentConfigError(f"controller: {err}") from None
-    return AgentSetup(agent_id, role, vehicle, config, path, mode, rate, neighbour_ids)
+    return AgentSetup(agent_id, role, vehicle, config, path, mode, rate, neighbor_ids)
 
 
 def declared_type(name: str) -> str | None:

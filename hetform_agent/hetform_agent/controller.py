@@ -1,7 +1,7 @@
 """FormationController: one control step of agent i, composed from the pure pieces.
 
-Order of a step at sample t_k (own motion and the neighbours' samples):
-link bookkeeping -> optional low-pass on the neighbours' accelerations -> fusion, Eq. (6) ->
+Order of a step at sample t_k (own motion and the neighbors' samples):
+link bookkeeping -> optional low-pass on the neighbors' accelerations -> fusion, Eq. (6) ->
 feasible heading over [t_k-1, t_k], ODE (7) (optionally with the heading corrector) ->
 u2, Eq. (21), and tau2, Eq. (13) -> Psi, Eq. (15) (with the nominal vdot_y = f_y + a_y tau2) ->
 s, Eq. (22), and u1 (Remark 3, or Eq. (25) with the Remark 3 branch when |omega| < omega_min)
@@ -15,7 +15,7 @@ the layer, or with a horizon of ``implicit_periods`` periods; in u2 and the Rema
 low-pass ``estimate_lowpass_s`` and anti-windup: it is computed from the inputs actually
 applied after the actuator limits; held for one sample after a link change, restarted with
 the feasible trajectory); ``heading_corrector`` (pbar'' interpolated linearly over each period
-of ODE (7)); ``accel_lowpass_s`` (low-pass on the neighbours' accelerations, their velocities
+of ODE (7)); ``accel_lowpass_s`` (low-pass on the neighbors' accelerations, their velocities
 blended complementarily, for noisy sensors).
 
 Guidance (beyond the paper, docs/guidance.md): ``guidance`` ``none`` drives ODE (7) with the fused
@@ -27,14 +27,14 @@ It acts on the kinds with a first-order ODE (7) (diagonal vessel, robot) only; t
 and the PVTOL keep the paper's ODE (7) under ``los`` (:func:`hetform_agent.guidance.acts_on`).
 
 Modes (FormationStatus.mode): NOMINAL; HYBRID when law (25)'s Remark 3 branch is active;
-DEGRADED when a configured neighbour is not in use (dropped after its link timeout, or never
-heard) and the weights are renormalised; HOLD with no neighbour at all. DEGRADED outranks
+DEGRADED when a configured neighbor is not in use (dropped after its link timeout, or never
+heard) and the weights are renormalised; HOLD with no neighbor at all. DEGRADED outranks
 HYBRID. In HOLD the vehicle is brought to rest actively by :func:`~hetform_agent.rest.rest_inputs`
 (v_x' = -k1 sat(v_x), omega' = -k2 sat(omega), within the actuator limits). The formation
 error, z and s are unknown there and reported as NaN; the feasible heading restarts, as on the
-first step, when a neighbour returns.
+first step, when a neighbor returns.
 
-The leader runs the same controller with one neighbour, id 0, weight 1 and zero offset, whose
+The leader runs the same controller with one neighbor, id 0, weight 1 and zero offset, whose
 sample :func:`leader_sample` builds from its reference path (docs/design.md#graph).
 """
 from __future__ import annotations
@@ -55,14 +55,14 @@ from .feedback_transformation import tau1_surge, tau2_yaw
 from .filters import FilteredDerivative
 from .guidance import GUIDANCE_KINDS, GuidanceParameterError, LosGains, LosGuidance, acts_on, true_motion_state
 from .laws import sliding_variable, u1_remark3, u1_sliding, u2_angular
-from .neighbours import FusionTerm, LinkBook, NeighbourSample, OwnMotion, fuse
+from .neighbors import FusionTerm, LinkBook, NeighborSample, OwnMotion, fuse
 from .paths import wrap_angle
 from .rest import rest_inputs
 from .switching import SWITCHING_KINDS
 from .vehicles import Vehicle
 
 REFERENCE_ID = 0
-"""Neighbour id of the leader's virtual reference point."""
+"""Neighbor id of the leader's virtual reference point."""
 LINEAR_LAWS = ("remark3", "paper")
 CONTROLLER_OPTIONS = ("switching", "disturbance_estimate", "estimate_lowpass_s", "heading_corrector",
                       "accel_lowpass_s", "implicit_periods", "guidance", "los_k_l", "los_c_max", "los_t_max",
@@ -103,7 +103,7 @@ class Mode(enum.IntEnum):
 
 
 class ControllerConfigError(ValueError):
-    """A controller configuration that cannot work (bad gains, limits or neighbours)."""
+    """A controller configuration that cannot work (bad gains, limits or neighbors)."""
 
 
 class ControllerInputError(ValueError):
@@ -119,15 +119,15 @@ class OffsetLike(Protocol):
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Gains, law, limits and neighbours of one agent.
+    """Gains, law, limits and neighbors of one agent.
 
-    neighbours: j -> (w_ij > 0, d_ij); weights are renormalised over the neighbours in use.
+    neighbors: j -> (w_ij > 0, d_ij); weights are renormalised over the neighbors in use.
     lambda_: lambda1 = lambda2 = lambda3 < 0 of Eq. (8). k1, k2, c: gains of Eqs. (21), (22),
     (25) / Remark 3. phi: width of the tanh boundary layer replacing sign().
     linear_law: 'remark3' (u1 = -k1 sat(z1) at all times, the default, docs/design.md#law-25)
     or 'paper' (Eq. (25), with the Remark 3 branch when |omega| < omega_min [rad/s]).
     control_period_s: nominal period; the filtered derivatives use derivative_tau_s
-    (default: one period). link_timeout_s: hold time of a silent neighbour.
+    (default: one period). link_timeout_s: hold time of a silent neighbor.
     actuator_min/max: physical input limits (Vehicle.actuator_names order), None = none.
     max_substep_s: RK4 substep of the heading ODE. vbar_x_floor_mps, omegabar_max_rad_s:
     guards of the first-order heading ODE.
@@ -141,7 +141,7 @@ class ControllerConfig:
     (:class:`hetform_agent.guidance.LosGains`).
     """
 
-    neighbours: Mapping[int, tuple[float, OffsetLike]]
+    neighbors: Mapping[int, tuple[float, OffsetLike]]
     lambda_: float = -1.0
     k1: float = 3.0
     k2: float = 3.0
@@ -172,15 +172,15 @@ class ControllerConfig:
     los_i_max: float = 1.0
 
     def __post_init__(self) -> None:
-        if not self.neighbours:
-            raise ControllerConfigError("a controller needs at least one neighbour")
-        for j, (weight, offset) in self.neighbours.items():
+        if not self.neighbors:
+            raise ControllerConfigError("a controller needs at least one neighbor")
+        for j, (weight, offset) in self.neighbors.items():
             if not (math.isfinite(weight) and weight > 0.0):
-                raise ControllerConfigError(f"weight of neighbour {j} must be > 0, got {weight!r}")
+                raise ControllerConfigError(f"weight of neighbor {j} must be > 0, got {weight!r}")
             if not callable(getattr(offset, "evaluate", None)):
-                raise ControllerConfigError(f"offset of neighbour {j} has no evaluate(t)")
+                raise ControllerConfigError(f"offset of neighbor {j} has no evaluate(t)")
         numbers = {f.name: getattr(self, f.name) for f in fields(self)
-                   if f.name not in ("neighbours", "linear_law", "actuator_min", "actuator_max",
+                   if f.name not in ("neighbors", "linear_law", "actuator_min", "actuator_max",
                                      "derivative_tau_s", "switching", "guidance") + _FLAGS}
         for name, value in numbers.items():
             if isinstance(value, bool) or not isinstance(value, numbers_abc.Real) or not math.isfinite(value):
@@ -242,9 +242,9 @@ class ControlOutput:
     tau1, tau2: generic inputs of model (1) actually commanded (after actuator limits);
     actuators: the same in physical inputs; formation_error: q_i - qbar_i in the world frame
     (x, y [m], wrapped theta - thetabar [rad]); z: Eq. (8); s: Eq. (22); mode: :class:`Mode`;
-    neighbors_used / weights_used: the fusion's neighbours and renormalised weights;
+    neighbors_used / weights_used: the fusion's neighbors and renormalised weights;
     saturated: a limit clipped the command; rejected: samples rejected this step;
-    thetabar, omegabar: the feasible trajectory (NaN in HOLD); neighbors_age_s: per neighbour
+    thetabar, omegabar: the feasible trajectory (NaN in HOLD); neighbors_age_s: per neighbor
     used, the step time minus its sample's stamp [s] (a delay or a hold).
     """
 
@@ -272,11 +272,11 @@ class FormationController:
 
     def __init__(self, vehicle: Vehicle, config: ControllerConfig) -> None:
         """:param vehicle: the own vehicle model (form (1) terms and the input map).
-        :param config: gains, law, limits and neighbours.
+        :param config: gains, law, limits and neighbors.
         """
         self.vehicle = vehicle
         self.config = config
-        self._offsets = {int(j): (float(w), offset) for j, (w, offset) in config.neighbours.items()}
+        self._offsets = {int(j): (float(w), offset) for j, (w, offset) in config.neighbors.items()}
         self._links = LinkBook(self._offsets, config.link_timeout_s)
         self._heading = FeasibleHeading(vehicle, config.max_substep_s, config.filter_tau_s,
                                         config.vbar_x_floor_mps, config.omegabar_max_rad_s,
@@ -294,7 +294,7 @@ class FormationController:
 
     @property
     def rejected_total(self) -> dict[int, int]:
-        """Neighbour samples rejected so far, by id."""
+        """Neighbor samples rejected so far, by id."""
         return self._links.rejected_total
 
     @property
@@ -302,11 +302,11 @@ class FormationController:
         """The feasible trajectory of the last step (None before the first or in HOLD)."""
         return self._heading.state if self._heading_live else None
 
-    def step(self, own: OwnMotion, samples: Mapping[int, NeighbourSample]) -> ControlOutput:
+    def step(self, own: OwnMotion, samples: Mapping[int, NeighborSample]) -> ControlOutput:
         """Compute the command for the sample time ``own.t``.
 
         :param own: the own motion at t_k.
-        :param samples: neighbour samples received since the last step, by id.
+        :param samples: neighbor samples received since the last step, by id.
         :returns: the command and the status.
         :raises ControllerInputError: a non-finite own motion or a time before the last step.
         """
@@ -379,14 +379,14 @@ class FormationController:
             u1 = u1_remark3(z1, cfg.k1, cfg.phi, cfg.switching, drift1, period, dhat1, cfg.implicit_periods)
         tau1 = tau1_surge(f_x, own.v_x, own.v_y, own.omega, own.heading, heading, lam, u1)
 
-        if len(fusion.neighbours) < len(self._offsets):
+        if len(fusion.neighbors) < len(self._offsets):
             mode = Mode.DEGRADED
         else:
             mode = Mode.HYBRID if hybrid else Mode.NOMINAL
         formation_error = (*e_world, wrap_angle(own.heading - heading.thetabar))
-        out = self._output(tau1, tau2, formation_error, (z1, z2, z3), s, mode, fusion.neighbours,
+        out = self._output(tau1, tau2, formation_error, (z1, z2, z3), s, mode, fusion.neighbors,
                            fusion.weights, links.rejected, heading.thetabar, heading.omegabar,
-                           tuple(links.ages[j] for j in fusion.neighbours))
+                           tuple(links.ages[j] for j in fusion.neighbors))
         if estimates is not None:
             # Anti-windup: the estimate must see the inputs the plant got, not the clipped-off excess.
             estimates[0].applied(z1, drift1, u1 + (out.tau1 - tau1))
@@ -410,7 +410,7 @@ class FormationController:
         return los.v_r, los.a_r
 
     def _output(self, tau1: float, tau2: float, formation_error: tuple[float, float, float],
-                z: tuple[float, float, float], s: float, mode: Mode, neighbours: tuple[int, ...],
+                z: tuple[float, float, float], s: float, mode: Mode, neighbors: tuple[int, ...],
                 weights: tuple[float, ...], rejected: int, thetabar: float, omegabar: float,
                 ages: tuple[float, ...] = ()) -> ControlOutput:
         """Map (tau1, tau2) to physical inputs, apply the actuator limits and pack the output."""
@@ -424,7 +424,7 @@ class FormationController:
         saturated = (clipped_a, clipped_b) != (u_a, u_b)
         if saturated:
             tau1, tau2 = self.vehicle.to_generic(clipped_a, clipped_b)
-        return ControlOutput(tau1, tau2, (clipped_a, clipped_b), formation_error, z, s, mode, neighbours,
+        return ControlOutput(tau1, tau2, (clipped_a, clipped_b), formation_error, z, s, mode, neighbors,
                              weights, saturated, rejected, thetabar, omegabar, ages)
 
 
@@ -435,7 +435,7 @@ def controller_preset(name: str) -> dict[str, object]:
     its rate-aware default is the scenario's, 0.05 at 100 Hz). ``precise``: deadbeat implicit
     switching, one-step disturbance estimate and heading corrector (docs/design.md#sampling-safe),
     which lower the sampled floor about tenfold with exact sensors. ``robust``: ``precise`` for
-    noisy sensors: the neighbours' accelerations low-passed (0.1 s), the estimate low-passed
+    noisy sensors: the neighbors' accelerations low-passed (0.1 s), the estimate low-passed
     (0.1 s) and the implicit horizon 4 periods, which keeps centimetres under the ``realistic``
     sensor noise at a cost in the noise-free floor (bench/accuracy.py). ``precise`` and ``robust``
     also turn on the LOS guidance (docs/guidance.md), which closes lateral errors without the
@@ -452,24 +452,24 @@ def controller_preset(name: str) -> dict[str, object]:
             f"unknown controller preset {name!r} (known: {', '.join(CONTROLLER_PRESETS)})") from None
 
 
-def leader_sample(path: paths.Path, t: float, own_heading: float, gnss_xy: Vec2) -> NeighbourSample:
-    """The leader's one neighbour, id 0: the virtual reference point of its path.
+def leader_sample(path: paths.Path, t: float, own_heading: float, gnss_xy: Vec2) -> NeighborSample:
+    """The leader's one neighbor, id 0: the virtual reference point of its path.
 
     :param path: the leader's reference path.
     :param t: sample time [s].
     :param own_heading: the leader's own heading [rad].
     :param gnss_xy: the leader's world position from GNSS [m].
-    :returns: :func:`paths.reference_sample` as a neighbour sample seen from the leader.
+    :returns: :func:`paths.reference_sample` as a neighbor sample seen from the leader.
     """
     ref = paths.reference_sample(path, t, own_heading, gnss_xy)
     m = ref.motion
-    return NeighbourSample(REFERENCE_ID, t, ref.dx, ref.dy, ref.dtheta, m.heading, m.v_x, m.v_y, m.omega,
+    return NeighborSample(REFERENCE_ID, t, ref.dx, ref.dy, ref.dtheta, m.heading, m.v_x, m.v_y, m.omega,
                            m.dv_x, m.dv_y, m.domega)
 
 
 __all__ = [
     "CONTROLLER_OPTIONS", "CONTROLLER_PRESETS", "DEFAULT_PRESET", "ControlOutput", "ControllerConfig",
     "ControllerConfigError",
-    "ControllerInputError", "FormationController", "LINEAR_LAWS", "Mode", "NeighbourSample", "OwnMotion",
+    "ControllerInputError", "FormationController", "LINEAR_LAWS", "Mode", "NeighborSample", "OwnMotion",
     "REFERENCE_ID", "controller_preset", "leader_sample",
 ]

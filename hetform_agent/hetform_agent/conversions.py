@@ -15,7 +15,7 @@ from geometry_msgs.msg import PointStamped
 from hetform_msgs.msg import BodyMotion, ControlInput, FormationStatus, RelativePose
 
 from .common import NS_PER_S, ns_to_stamp, stamp_to_ns
-from .controller import ControlOutput, NeighbourSample, OwnMotion
+from .controller import ControlOutput, NeighborSample, OwnMotion
 
 Pose = tuple[float, float, float]
 """(dx, dy, dtheta) of a RelativePose: the target in the observer's body frame [m, m, rad]."""
@@ -45,7 +45,7 @@ def _all_finite(values: Sequence[float]) -> bool:
 
 
 def body_motion(msg: BodyMotion) -> OwnMotion | None:
-    """A BodyMotion (own or a neighbour's broadcast) as core values, None if not finite.
+    """A BodyMotion (own or a neighbor's broadcast) as core values, None if not finite.
 
     :param msg: the message; its stamp becomes ``t`` [s].
     :returns: heading, body velocities and their derivatives, or None.
@@ -69,15 +69,15 @@ def gnss_xy(msg: PointStamped) -> tuple[float, float] | None:
     return xy if _all_finite(xy) else None
 
 
-def neighbour_sample(j: int, pose: Pose, motion: OwnMotion) -> NeighbourSample:
-    """Neighbour j's sample at the stamp its relative pose and broadcast motion share.
+def neighbor_sample(j: int, pose: Pose, motion: OwnMotion) -> NeighborSample:
+    """Neighbor j's sample at the stamp its relative pose and broadcast motion share.
 
-    :param j: neighbour id.
+    :param j: neighbor id.
     :param pose: agent i's ranging of j (:func:`relative_pose`).
     :param motion: j's broadcast motion as i heard it (:func:`body_motion`).
     :returns: the core's sample, stamped ``motion.t``.
     """
-    return NeighbourSample(j, motion.t, pose[0], pose[1], pose[2], motion.heading, motion.v_x, motion.v_y,
+    return NeighborSample(j, motion.t, pose[0], pose[1], pose[2], motion.heading, motion.v_x, motion.v_y,
                            motion.omega, motion.dv_x, motion.dv_y, motion.domega)
 
 

@@ -1,7 +1,7 @@
 """The error transformation z of Eq. (8) and the interconnection term Psi of Eq. (15).
 
 Both are computed from relative quantities only: the position error in the own body frame
-e_b = R(theta)^T (p - pbar) (from the neighbour fusion, Eq. (6)) and the feasible trajectory
+e_b = R(theta)^T (p - pbar) (from the neighbor fusion, Eq. (6)) and the feasible trajectory
 (thetabar, vbar, omegabar). With Delta = theta - thetabar,
 
     J(theta)^T (qdot - qbardot) = (v_x - cos D vbar_x - sin D vbar_y,

@@ -1,7 +1,7 @@
 """Filtered numerical derivative (a "dirty derivative") for the controller's derivative terms.
 
 docs/design.md#filtered-derivatives: the derivative of omegabar for vessels (their feasible heading is
-algebraic in the neighbours' accelerations, so its derivative needs their jerk) and the
+algebraic in the neighbors' accelerations, so its derivative needs their jerk) and the
 derivative of Psi in ds/dt (law (25)) come from filtered numerical derivatives with a time
 constant of about one control period, reset on link changes so a weight jump gives no kick.
 """

@@ -1,7 +1,7 @@
 """The agent node's inboxes: which inputs a step computes from (docs/design.md#lockstep).
 
 Lockstep (:class:`LockstepInbox`): inputs are buffered by stamp, step k is released as soon as
-the own motion for t_k and, for every neighbour in its ``links_up``, both link messages stamped
+the own motion for t_k and, for every neighbor in its ``links_up``, both link messages stamped
 t_k are held (and the leader's GNSS for t_k). Realtime (:class:`LatestInbox`): each new own
 motion releases a step on the newest samples at once (docs/realtime.md). In both, a duplicate
 is ignored and a stale, out-of-order or non-finite input is rejected, counted and never used.
@@ -11,13 +11,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Hashable, Iterable, Sequence
 
-from .controller import NeighbourSample, OwnMotion
-from .conversions import Pose, neighbour_sample, seconds
+from .controller import NeighborSample, OwnMotion
+from .conversions import Pose, neighbor_sample, seconds
 
 _MAX_PENDING = 64
 """Lockstep: stamps kept per buffer while waiting for a step to complete; older ones are forgotten."""
 _HALVES_KEPT = 8
-"""Realtime: stamps per neighbour kept waiting for the other half of their pair."""
+"""Realtime: stamps per neighbor kept waiting for the other half of their pair."""
 _MISSING = object()
 """Realtime: the half of a pair that has not arrived (None is one that arrived non-finite)."""
 
@@ -27,21 +27,21 @@ class StepInputs:
     """Everything one step computes from.
 
     stamp: t_k [ns], the stamp the answer carries; own: the own motion, None if it was not
-    finite; samples: neighbour samples received for this step, by id; gnss: the leader's
+    finite; samples: neighbor samples received for this step, by id; gnss: the leader's
     (sample time [s], world (x, y) [m]), None when there is no new one.
     """
 
     stamp: int
     own: OwnMotion | None
-    samples: dict[int, NeighbourSample]
+    samples: dict[int, NeighborSample]
     gnss: tuple[float, tuple[float, float]] | None
 
 
 class _Streams:
     """Per input stream, the newest stamp seen: a repeat is ignored, an older stamp is rejected."""
 
-    def __init__(self, neighbour_ids: Iterable[int]) -> None:
-        self._ids = frozenset(int(j) for j in neighbour_ids)
+    def __init__(self, neighbor_ids: Iterable[int]) -> None:
+        self._ids = frozenset(int(j) for j in neighbor_ids)
         self._newest: dict[Hashable, int] = {}
         self.rejected = 0
         """Inputs rejected so far: out of order, stale or not finite."""
@@ -73,7 +73,7 @@ class LockstepInbox(_Streams):
     """Inputs buffered by stamp; a step is released once complete (docs/design.md#lockstep).
 
     Step t_k is complete when the own motion stamped t_k is held, the leader's GNSS stamped t_k
-    too, and for every neighbour j in its ``links_up`` both of j's link messages with the stamp
+    too, and for every neighbor j in its ``links_up`` both of j's link messages with the stamp
     announced for j (t_k, or the older one of a delayed sample in ``links_stamps``), finite or
     not (a non-finite one completes the step but is not used). An own motion or GNSS stamped at
     or before the last step released is stale: rejected (a re-send of it is ignored); a link
@@ -82,9 +82,9 @@ class LockstepInbox(_Streams):
     (j was not listed in links_up) is rejected.
     """
 
-    def __init__(self, neighbour_ids: Iterable[int], needs_gnss: bool) -> None:
-        """:param neighbour_ids: N_i. :param needs_gnss: the leader waits for its GNSS too."""
-        super().__init__(neighbour_ids)
+    def __init__(self, neighbor_ids: Iterable[int], needs_gnss: bool) -> None:
+        """:param neighbor_ids: N_i. :param needs_gnss: the leader waits for its GNSS too."""
+        super().__init__(neighbor_ids)
         self._needs_gnss = needs_gnss
         self._own: dict[int, tuple[OwnMotion | None, dict[int, int]]] = {}
         self._poses: dict[int, dict[int, Pose | None]] = {j: {} for j in self._ids}
@@ -112,12 +112,12 @@ class LockstepInbox(_Streams):
             _put(self._own, stamp, (motion, {j: s for j, s in sorted(zip(up, stamps)) if j in self._ids}))
 
     def add_pose(self, j: int, stamp: int, pose: Pose | None) -> None:
-        """Neighbour j's relative pose stamped ``stamp`` [ns] (None: not finite)."""
+        """Neighbor j's relative pose stamped ``stamp`` [ns] (None: not finite)."""
         if self._admit(("pose", j), stamp, pose):
             _put(self._poses[j], stamp, pose)
 
     def add_motion(self, j: int, stamp: int, motion: OwnMotion | None) -> None:
-        """Neighbour j's broadcast motion stamped ``stamp`` [ns] (None: not finite)."""
+        """Neighbor j's broadcast motion stamped ``stamp`` [ns] (None: not finite)."""
         if self._admit(("motion", j), stamp, motion):
             _put(self._motions[j], stamp, motion)
 
@@ -140,11 +140,11 @@ class LockstepInbox(_Streams):
 
     def _release(self, stamp: int) -> StepInputs:
         own, links_up = self._own[stamp]
-        samples: dict[int, NeighbourSample] = {}
+        samples: dict[int, NeighborSample] = {}
         for j, used in links_up.items():
             pose, motion = self._poses[j].pop(used), self._motions[j].pop(used)
             if pose is not None and motion is not None:
-                samples[j] = neighbour_sample(j, pose, motion)
+                samples[j] = neighbor_sample(j, pose, motion)
         xy = self._gnss.get(stamp) if self._needs_gnss else None
         for j in self._ids:
             for buffer in (self._poses[j], self._motions[j]):
@@ -159,14 +159,14 @@ class LockstepInbox(_Streams):
 
 
 class LatestInbox(_Streams):
-    """Realtime: the newest own motion, each neighbour's newest complete pair, the newest GNSS."""
+    """Realtime: the newest own motion, each neighbor's newest complete pair, the newest GNSS."""
 
-    def __init__(self, neighbour_ids: Iterable[int]) -> None:
-        """:param neighbour_ids: N_i."""
-        super().__init__(neighbour_ids)
+    def __init__(self, neighbor_ids: Iterable[int]) -> None:
+        """:param neighbor_ids: N_i."""
+        super().__init__(neighbor_ids)
         self._own: tuple[int, OwnMotion] | None = None
         self._halves: dict[int, dict[int, list[Any]]] = {j: {} for j in self._ids}
-        self._fresh: dict[int, NeighbourSample] = {}
+        self._fresh: dict[int, NeighborSample] = {}
         self._gnss: tuple[int, tuple[float, float]] | None = None
         self._gnss_used: int | None = None
         self._last_step: int | None = None
@@ -178,12 +178,12 @@ class LatestInbox(_Streams):
             self._own = (stamp, motion)
 
     def add_pose(self, j: int, stamp: int, pose: Pose | None) -> None:
-        """Neighbour j's relative pose stamped ``stamp`` [ns] (None: not finite)."""
+        """Neighbor j's relative pose stamped ``stamp`` [ns] (None: not finite)."""
         if self._admit(("pose", j), stamp, pose):
             self._half(j, stamp, 0, pose)
 
     def add_motion(self, j: int, stamp: int, motion: OwnMotion | None) -> None:
-        """Neighbour j's broadcast motion stamped ``stamp`` [ns] (None: not finite)."""
+        """Neighbor j's broadcast motion stamped ``stamp`` [ns] (None: not finite)."""
         if self._admit(("motion", j), stamp, motion):
             self._half(j, stamp, 1, motion)
 
@@ -199,7 +199,7 @@ class LatestInbox(_Streams):
         for s in [s for s in halves if s <= stamp]:
             del halves[s]
         if pair[0] is not None and pair[1] is not None:
-            self._fresh[j] = neighbour_sample(j, pair[0], pair[1])
+            self._fresh[j] = neighbor_sample(j, pair[0], pair[1])
 
     def add_gnss(self, stamp: int, xy: tuple[float, float] | None) -> None:
         """The leader's GNSS position stamped ``stamp`` [ns] (None: not finite)."""

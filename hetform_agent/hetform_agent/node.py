@@ -1,8 +1,8 @@
 """The agent node: one formation controller per vehicle (docs/design.md sections 1-3).
 
 Node ``controller`` in namespace ``/agent_<id>``. It subscribes to its own ``motion`` and, per
-neighbour j, only ``neighbors/agent_<j>/relative_pose`` and ``neighbors/agent_<j>/motion``
-(the leader, agent 0, to ``/agent_0/gnss`` instead; its one neighbour is the virtual reference
+neighbor j, only ``neighbors/agent_<j>/relative_pose`` and ``neighbors/agent_<j>/motion``
+(the leader, agent 0, to ``/agent_0/gnss`` instead; its one neighbor is the virtual reference
 of its ``path.*``); rclpy adds ``/clock`` (``use_sim_time`` is always true). Every step it
 publishes ``cmd`` (ControlInput) and ``status`` (FormationStatus) stamped with the sensor
 stamp t_k they answer. The maths is :class:`~hetform_agent.controller.FormationController`;
@@ -16,7 +16,7 @@ motion (the simulator sends it last in every sample) steps on the newest samples
 sensor-triggered controller does: a timer of its own would add up to a period of latency and
 drift against the simulator's clock (docs/realtime.md). Rejected inputs are counted
 (FormationStatus.rejected_messages) and never used; the core holds, drops and takes back
-neighbours by their sample stamps (``link_timeout_s``).
+neighbors by their sample stamps (``link_timeout_s``).
 """
 from __future__ import annotations
 
@@ -42,7 +42,7 @@ from .agent_parameters import (
     CHECKED_PREFIXES, PARAMETERS, PATH_PARAMETERS, AgentConfigError, build_setup, declared_type,
 )
 from .common import EXIT_BAD_PARAMETERS, EXIT_OK, is_number
-from .controller import REFERENCE_ID, ControlOutput, FormationController, Mode, NeighbourSample, leader_sample
+from .controller import REFERENCE_ID, ControlOutput, FormationController, Mode, NeighborSample, leader_sample
 from .conversions import body_motion, control_input, formation_status, gnss_xy, relative_pose, stamp_ns
 from .executors import make_executor, spin_until_done
 from .inbox import LatestInbox, LockstepInbox, StepInputs
@@ -87,7 +87,7 @@ def _as_parameter(name: str, value: Any, expected: Parameter.Type | None) -> Par
 
 
 class AgentNode(Node):
-    """Agent i's controller node: own motion and its neighbours' links in, cmd and status out.
+    """Agent i's controller node: own motion and its neighbors' links in, cmd and status out.
 
     :param agent_id: i; the node is ``/agent_<i>/controller``.
     :param parameter_overrides: parameter name -> value (or rclpy Parameters), applied over
@@ -118,9 +118,9 @@ class AgentNode(Node):
         self._controller = FormationController(setup.vehicle, setup.config)
         self._path = setup.path
         lockstep = setup.mode == "lockstep"
-        self._inbox = LockstepInbox(setup.neighbour_ids, setup.path is not None) if lockstep \
-            else LatestInbox(setup.neighbour_ids)
-        self._carry: dict[int, NeighbourSample] = {}
+        self._inbox = LockstepInbox(setup.neighbor_ids, setup.path is not None) if lockstep \
+            else LatestInbox(setup.neighbor_ids)
+        self._carry: dict[int, NeighborSample] = {}
         self._last_output: ControlOutput | None = None
         self._answers: dict[int, Any] = {}
         self._core_rejected = 0
@@ -129,11 +129,11 @@ class AgentNode(Node):
         self._status_pub = self.create_publisher(FormationStatus, "status", topics.record_qos(),
                                                  event_callbacks=topics.NO_PUBLISHER_EVENTS)
         qos, quiet = topics.sensor_qos(setup.mode), topics.NO_SUBSCRIPTION_EVENTS
-        for j in setup.neighbour_ids:
+        for j in setup.neighbor_ids:
             self.create_subscription(RelativePose, topics.relative_pose_topic(agent_id, j),
                                      lambda msg, j=j: self._on_relative_pose(j, msg), qos, event_callbacks=quiet)
-            self.create_subscription(BodyMotion, topics.neighbour_motion_topic(agent_id, j),
-                                     lambda msg, j=j: self._on_neighbour_motion(j, msg), qos, event_callbacks=quiet)
+            self.create_subscription(BodyMotion, topics.neighbor_motion_topic(agent_id, j),
+                                     lambda msg, j=j: self._on_neighbor_motion(j, msg), qos, event_callbacks=quiet)
         if setup.path is not None:
             self.create_subscription(PointStamped, topics.GNSS_TOPIC, self._on_gnss, qos, event_callbacks=quiet)
         # Last: an executor that finds several inputs ready takes them in creation order, so a
@@ -142,7 +142,7 @@ class AgentNode(Node):
                                  event_callbacks=quiet)
         self.get_logger().info(
             f"agent {agent_id}: {setup.role} {setup.vehicle.kind}, {setup.mode} at {setup.control_rate_hz:g} Hz, "
-            f"neighbours {list(setup.neighbour_ids) or ['path reference']}")
+            f"neighbors {list(setup.neighbor_ids) or ['path reference']}")
 
     @property
     def rejected_messages(self) -> int:
@@ -211,7 +211,7 @@ class AgentNode(Node):
         self._inbox.add_pose(j, stamp_ns(msg.header.stamp), relative_pose(msg) if valid else None)
         self._drain()
 
-    def _on_neighbour_motion(self, j: int, msg: BodyMotion) -> None:
+    def _on_neighbor_motion(self, j: int, msg: BodyMotion) -> None:
         self._inbox.add_motion(j, stamp_ns(msg.header.stamp), body_motion(msg) if msg.id == j else None)
         self._drain()
 
@@ -230,7 +230,7 @@ class AgentNode(Node):
         own = inputs.own
         if own is None:
             # No own motion to compute with: repeat the last answer (the plant's zero-order
-            # hold) and keep the neighbours' samples for the next step.
+            # hold) and keep the neighbors' samples for the next step.
             self._carry = samples
             output = self._held()
         else:

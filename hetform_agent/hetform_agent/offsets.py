@@ -80,7 +80,7 @@ def rotating_offset_texts(p_i: Vec2, p_j: Vec2, rate: float, phase: float = 0.0)
     The texts are written in polar form r cos(rate t + phi), r sin(rate t + phi).
 
     :param p_i: pattern position P_i of agent i at rotation angle 0 [m].
-    :param p_j: pattern position P_j of neighbour j [m].
+    :param p_j: pattern position P_j of neighbor j [m].
     :param rate: rotation rate, counter-clockwise positive [rad/s].
     :param phase: rotation angle at t = 0 [rad].
     :returns: ``(x_text, y_text)`` accepted by :meth:`Offset.from_strings`.

@@ -2,7 +2,7 @@
 
 The leader's motion (x_0, y_0) enters every follower through Eq. (6). A virtual leader moves
 exactly along a path and broadcasts :func:`reference_motion` as its BodyMotion; a vehicle
-leader runs the follower law with one virtual neighbour built by :func:`reference_sample`
+leader runs the follower law with one virtual neighbor built by :func:`reference_sample`
 from its GNSS position (docs/design.md#graph). Paths give position, velocity, acceleration
 and jerk analytically: the heading of the reference point is along its velocity, so its yaw
 rate needs the acceleration and its yaw acceleration needs the jerk.
@@ -342,10 +342,10 @@ def wrap_angle(angle: float) -> float:
 
 @dataclass(frozen=True)
 class ReferenceSample:
-    """The vehicle leader's virtual reference neighbour (id 0) at time t.
+    """The vehicle leader's virtual reference neighbor (id 0) at time t.
 
     dx, dy: p_ref - p_own in the own body frame [m]; dtheta = heading_ref - own heading,
-    wrapped to (-pi, pi] — the fields of a RelativePose; ``motion`` plays the neighbour's BodyMotion.
+    wrapped to (-pi, pi] — the fields of a RelativePose; ``motion`` plays the neighbor's BodyMotion.
     """
 
     t: float

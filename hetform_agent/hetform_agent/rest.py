@@ -1,6 +1,6 @@
-"""HOLD: bring the own vehicle to rest actively, with no neighbour to follow (docs/faults.md).
+"""HOLD: bring the own vehicle to rest actively, with no neighbor to follow (docs/faults.md).
 
-With no neighbour there is no formation error to regulate, but zero input is no stop: the
+With no neighbor there is no formation error to regulate, but zero input is no stop: the
 robot model is frictionless and coasts, a vessel only drifts down through its damping. The
 rest manoeuvre cancels the model's own terms of form (1) and drives surge and yaw rate to zero,
 

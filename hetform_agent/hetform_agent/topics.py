@@ -47,7 +47,7 @@ def relative_pose_topic(observer_id: int, target_id: int) -> str:
     return f"{agent_namespace(observer_id)}/neighbors/agent_{int(target_id)}/relative_pose"
 
 
-def neighbour_motion_topic(observer_id: int, target_id: int) -> str:
+def neighbor_motion_topic(observer_id: int, target_id: int) -> str:
     """Target's broadcast BodyMotion as the observer hears it."""
     return f"{agent_namespace(observer_id)}/neighbors/agent_{int(target_id)}/motion"
 
@@ -86,7 +86,7 @@ def _profile(reliable: bool, depth: int) -> QoSProfile:
 
 
 def sensor_qos(mode: str) -> QoSProfile:
-    """QoS of own motion, relative pose, neighbour motion and GNSS."""
+    """QoS of own motion, relative pose, neighbor motion and GNSS."""
     return _profile(True, 100) if mode == "lockstep" else _profile(False, 5)
 
 

@@ -201,7 +201,7 @@ def graph_problems(scenario: Scenario) -> list[Problem]:
     for k, agent in enumerate(scenario.agents):
         where = f"agents[{k}].neighbors"
         if not agent.neighbors:
-            problems.append(Problem("error", where, f"agent {agent.id} has no neighbours: it is not"
+            problems.append(Problem("error", where, f"agent {agent.id} has no neighbors: it is not"
                                     " reachable from the leader (Assumption 2)"))
             continue
         if any(n.id == agent.id for n in agent.neighbors):
@@ -539,7 +539,7 @@ def timing_problems(scenario: Scenario) -> list[Problem]:
                                 f" than one control period ({_num(timing.period_s)} s)"))
     if timing.link_timeout_s < timing.period_s:
         problems.append(Problem("warning", "timing.link_timeout_s", f"{_num(timing.link_timeout_s)} s is"
-                                f" shorter than one control period ({_num(timing.period_s)} s): neighbours"
+                                f" shorter than one control period ({_num(timing.period_s)} s): neighbors"
                                 " will be dropped between samples"))
     if timing.max_substep_s > timing.period_s:
         problems.append(Problem("warning", "timing.max_substep_s", f"{_num(timing.max_substep_s)} s is"

@@ -93,16 +93,16 @@ def ring_formation(n_followers: int, *, spacing_m: float = 3.0, rate_rad_s: floa
     return yaml.safe_dump(document, sort_keys=False, default_flow_style=None, width=110)
 
 
-def tree_depth(neighbours: dict[int, list[int]]) -> int:
-    """Longest path from the leader (0) in a graph given as follower -> its neighbours."""
+def tree_depth(neighbors: dict[int, list[int]]) -> int:
+    """Longest path from the leader (0) in a graph given as follower -> its neighbors."""
     depth: dict[int, int] = {0: 0}
 
     def of(i: int) -> int:
         if i not in depth:
-            depth[i] = 1 + max(of(j) for j in neighbours[i])
+            depth[i] = 1 + max(of(j) for j in neighbors[i])
         return depth[i]
 
-    return max((of(i) for i in neighbours), default=0)
+    return max((of(i) for i in neighbors), default=0)
 
 
 def add_generate_arguments(subparsers) -> argparse.ArgumentParser:

@@ -88,7 +88,7 @@ def _noise(prefix: str, noise: SensorNoise) -> dict[str, float]:
 def agent_parameters(scenario: Scenario, agent_id: int) -> dict[str, ParameterValue]:
     """Parameters of ``/agent_<id>/controller`` (flat, dotted names; empty values omitted).
 
-    A vehicle leader (role ``leader``) has no ``neighbors``: its one neighbour, the virtual
+    A vehicle leader (role ``leader``) has no ``neighbors``: its one neighbor, the virtual
     reference point of its path, is built on board from ``path.*`` and its GNSS.
 
     :raises ParameterError: for an unknown id or a virtual leader (it runs no controller).

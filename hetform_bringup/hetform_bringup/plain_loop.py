@@ -14,7 +14,7 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from hetform_agent.controller import FormationController, NeighbourSample, OwnMotion, leader_sample
+from hetform_agent.controller import FormationController, NeighborSample, OwnMotion, leader_sample
 from hetform_agent.agent_parameters import AgentSetup, build_setup
 from hetform_agent.common import LEADER_ID
 from hetform_sim.parameters import read_settings, read_world
@@ -29,17 +29,17 @@ def own_motion(m: MotionSample) -> OwnMotion:
     return OwnMotion(m.t, m.heading, m.v_x, m.v_y, m.omega, m.dv_x, m.dv_y, m.domega)
 
 
-def neighbour_sample(link: LinkSample) -> NeighbourSample:
-    """RelativePose + the neighbour's BodyMotion as one controller sample."""
+def neighbor_sample(link: LinkSample) -> NeighborSample:
+    """RelativePose + the neighbor's BodyMotion as one controller sample."""
     m = link.motion
-    return NeighbourSample(link.source, link.t, link.dx, link.dy, link.dtheta, m.heading, m.v_x, m.v_y,
+    return NeighborSample(link.source, link.t, link.dx, link.dy, link.dtheta, m.heading, m.v_x, m.v_y,
                            m.omega, m.dv_x, m.dv_y, m.domega)
 
 
-def lockstep_samples(measurement: Measurement, agent_id: int) -> dict[int, NeighbourSample]:
+def lockstep_samples(measurement: Measurement, agent_id: int) -> dict[int, NeighborSample]:
     """The samples agent ``agent_id`` computes step k with: those in its ``links_up`` (a delayed one with its stamp)."""
     up = measurement.links_up.get(agent_id, ())
-    return {j: neighbour_sample(measurement.links[(j, agent_id)]) for j in up}
+    return {j: neighbor_sample(measurement.links[(j, agent_id)]) for j in up}
 
 
 @dataclass

@@ -52,7 +52,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from hetform_agent.common import ns_to_stamp
 from hetform_agent.topics import (AGENT_EVENTS_TOPIC, CLOCK_TOPIC, GNSS_TOPIC, GROUND_TRUTH_TOPIC, MARKERS_TOPIC,
                                   NO_SUBSCRIPTION_EVENTS, cmd_topic,
-                                  motion_topic, neighbour_motion_topic, progress_topic, record_qos,
+                                  motion_topic, neighbor_motion_topic, progress_topic, record_qos,
                                   RUN_STATS_TOPIC, relative_pose_topic, status_topic)
 from hetform_bringup.bag import DEFAULT_CHUNK_SIZE, BagError, BagWriter, QosSpec, header_stamp_ns
 from hetform_bringup.interfaces import InterfaceError, message_class, normalise_type
@@ -110,7 +110,7 @@ def graph_topics(node_ids: Iterable[int], edges: Iterable[tuple[int, int]], vehi
     for i in node_ids:
         topics += [(motion_topic(i), _T["motion"]), (cmd_topic(i), _T["cmd"]), (status_topic(i), _T["status"])]
     for j, i in edges:
-        topics += [(relative_pose_topic(i, j), _T["pose"]), (neighbour_motion_topic(i, j), _T["motion"])]
+        topics += [(relative_pose_topic(i, j), _T["pose"]), (neighbor_motion_topic(i, j), _T["motion"])]
     return topics
 
 

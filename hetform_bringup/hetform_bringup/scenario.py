@@ -1,7 +1,7 @@
 """Scenario files: YAML -> validated, frozen dataclasses.
 
 A scenario is one run of the formation problem of Sec. 2.4: the vehicles (model (1) kinds and
-their parameters), the leader and its path, the followers with their neighbours N_i, weights
+their parameters), the leader and its path, the followers with their neighbors N_i, weights
 w_ij and offsets d_ij(t) of Eq. (5), the gains of Theorem 1 / Remark 3, the disturbances of
 model (1), link faults, timing and recording. ``docs/scenarios.md`` is the annotated reference.
 
@@ -192,7 +192,7 @@ class OffsetSpec:
 
 @dataclass(frozen=True)
 class Neighbor:
-    """One edge j -> i: neighbour j of agent i with weight w_ij and offset d_ij (Eqs. (5)-(6))."""
+    """One edge j -> i: neighbor j of agent i with weight w_ij and offset d_ij (Eqs. (5)-(6))."""
 
     id: int
     weight: float
@@ -407,7 +407,7 @@ class Scenario:
         return self.ids if self.leader.type == "vehicle" else tuple(a.id for a in self.agents)
 
     def edges(self) -> tuple[tuple[int, int, Neighbor], ...]:
-        """Every edge as (source j, target i, neighbour entry), in file order."""
+        """Every edge as (source j, target i, neighbor entry), in file order."""
         return tuple((n.id, a.id, n) for a in self.agents for n in a.neighbors)
 
     def agent_stops(self) -> dict[int, float]:
@@ -1108,7 +1108,7 @@ class _Parser:
         elif isinstance(value, list):
             entries = [(_item(where, k), e if isinstance(e, dict) else {"id": e}) for k, e in enumerate(value)]
         else:
-            self.error(where, f"must be a mapping {{id: weight}} or a list of neighbours, got {_show(value)}")
+            self.error(where, f"must be a mapping {{id: weight}} or a list of neighbors, got {_show(value)}")
             return None
         result: list[Neighbor] = []
         seen: set[int] = set()
@@ -1119,7 +1119,7 @@ class _Parser:
                 ok = False
                 continue
             if neighbor.id in seen:
-                self.error(entry_where, f"neighbour {neighbor.id} is listed twice")
+                self.error(entry_where, f"neighbor {neighbor.id} is listed twice")
                 ok = False
             seen.add(neighbor.id)
             result.append(neighbor)
@@ -1131,7 +1131,7 @@ class _Parser:
             return None
         j = m.get("id")
         if not _is_id(j):
-            self.error(where, f"neighbour must be an agent id (integer), got {_show(j)}")
+            self.error(where, f"neighbor must be an agent id (integer), got {_show(j)}")
             return None
         if j not in known:
             self.error(where, f"unknown agent {j} (agents: {describe_ids(known)})")
@@ -1280,7 +1280,7 @@ class _Parser:
         if (source, target) not in edges:
             inputs = next((a.neighbors for a in agents if a.id == target), None)
             listens = (f"agent {target} listens to {', '.join(str(n.id) for n in inputs)}" if inputs
-                       else f"agent {target} has no neighbours" if inputs is not None
+                       else f"agent {target} has no neighbors" if inputs is not None
                        else f"there is no follower {target}")
             self.error(where, f"no edge {source}->{target} in the graph ({listens})")
             return None

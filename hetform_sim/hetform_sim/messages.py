@@ -54,7 +54,7 @@ def motion_message(agent_id: int) -> BodyMotion:
 
 
 def fill_motion(msg: BodyMotion, sample: MotionSample, stamp: Stamp) -> None:
-    """Own or neighbour motion: heading, body velocity and its time derivative (BodyMotion).
+    """Own or neighbor motion: heading, body velocity and its time derivative (BodyMotion).
 
     :param msg: a message from :func:`motion_message` for ``sample.id``.
     :param sample: the world's motion sample.

@@ -11,7 +11,7 @@ with names and QoS from :mod:`hetform_agent.topics` (which says why each QoS was
   the edge is broken or the sample is lost;
 - ``/agent_0/gnss`` (PointStamped, frame "world"), vehicle leader only;
 - ``/agent_<i>/motion`` (BodyMotion) of every agent with a plant, last in each step, whose
-  ``links_up`` lists (lockstep) the neighbours whose two link messages were sent in this step
+  ``links_up`` lists (lockstep) the neighbors whose two link messages were sent in this step
   (``links_stamps`` gives their stamps when one is a delayed sample older than t_k);
 - ``/sim/markers`` (MarkerArray) every ``markers_rate_hz`` of simulated time;
 - ``/sim/agent_events`` (AgentEvent): each agent's death, rejoin and actuator watchdog changes.
@@ -22,7 +22,7 @@ ignored), to ``/hetform/<name>/progress`` (rosgraph_msgs/Clock) of each particip
 Liveness (docs/faults.md): an agent is alive in lockstep while it answers (it is given up when
 its cmd publisher leaves the graph, when the launcher reports its process gone, or after
 ``agent_timeout_s``), in realtime while its cmd publisher exists and its command is fresh. A
-dead agent's broadcast is silenced in the world (its neighbours lose the link); it rejoins
+dead agent's broadcast is silenced in the world (its neighbors lose the link); it rejoins
 when it answers again. An agent gone before the start fails the start gate at once.
 
 Lockstep is a state machine driven by callbacks plus a short wall timer, never a blocking
@@ -132,7 +132,7 @@ class _LinkOut:
     def __init__(self, node: Node, source: int, target: int, qos: QoSProfile) -> None:
         self.pose_pub = node.create_publisher(RelativePose, topics.relative_pose_topic(target, source), qos,
                                               event_callbacks=topics.NO_PUBLISHER_EVENTS)
-        self.motion_pub = node.create_publisher(BodyMotion, topics.neighbour_motion_topic(target, source), qos,
+        self.motion_pub = node.create_publisher(BodyMotion, topics.neighbor_motion_topic(target, source), qos,
                                                 event_callbacks=topics.NO_PUBLISHER_EVENTS)
         self.pose_msg = relative_pose_message(target, source)
         self.motion_msg = motion_message(source)

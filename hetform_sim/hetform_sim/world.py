@@ -31,8 +31,8 @@ Actuator watchdog: a vehicle whose last valid command is older than ``command_ti
 through its damping; the frictionless robot and the PVTOL models have none and coast.
 
 Sensor noise (:class:`SensorNoise`, per agent with a plant, off by default): white Gaussian noise
-on the agent's own motion (what it senses and also broadcasts to its neighbours) and on its
-ranging of each neighbour, drawn from one seeded numpy Generator per agent, every instant, for
+on the agent's own motion (what it senses and also broadcasts to its neighbors) and on its
+ranging of each neighbor, drawn from one seeded numpy Generator per agent, every instant, for
 every incoming edge whether or not it delivers (so faults do not shift the noise). Only the
 measurements are noisy: the plants, a virtual leader's broadcast, the GNSS and the ground
 truth are not.

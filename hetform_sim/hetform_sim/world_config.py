@@ -29,7 +29,7 @@ class SensorNoise:
 
     Own motion (the BodyMotion the agent senses and broadcasts): heading_rad on theta,
     velocity_mps on v_x and v_y, yaw_rate_rad_s on omega, acceleration_mps2 on dv_x and dv_y,
-    yaw_acceleration_rad_s2 on domega. Its ranging of each neighbour (RelativePose):
+    yaw_acceleration_rad_s2 on domega. Its ranging of each neighbor (RelativePose):
     relative_position_m on dx and dy, relative_heading_rad on dtheta.
     """
 

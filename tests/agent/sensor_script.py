@@ -1,6 +1,6 @@
 """A scripted stand-in for the simulator's side of one agent: sensors in, commands collected.
 
-It publishes an agent's own motion, its link messages (relative pose + neighbour motion) and
+It publishes an agent's own motion, its link messages (relative pose + neighbor motion) and
 the leader's GNSS for given stamps, in the order the lockstep protocol uses (links first, own
 motion last) unless told otherwise, and collects the agent's ``cmd`` and ``status`` by stamp.
 """
@@ -37,7 +37,7 @@ class Motion:
 
 @dataclass(frozen=True)
 class Link:
-    """What neighbour j's edge delivers: its pose in the agent's body frame and its motion."""
+    """What neighbor j's edge delivers: its pose in the agent's body frame and its motion."""
 
     dx: float
     dy: float
@@ -55,21 +55,21 @@ class SensorScript:
 
     :param context: the test's rclpy context.
     :param agent_id: the agent under test.
-    :param neighbours: its neighbour ids.
+    :param neighbors: its neighbor ids.
     :param mode: 'lockstep' or 'realtime' (the QoS to publish with).
     :param gnss: also publish ``/agent_0/gnss`` (leader).
     """
 
-    def __init__(self, context: Context, agent_id: int, neighbours: Iterable[int], mode: str = "lockstep",
+    def __init__(self, context: Context, agent_id: int, neighbors: Iterable[int], mode: str = "lockstep",
                  gnss: bool = False) -> None:
         self.node = Node("sensor_script", context=context)
         self.agent_id = agent_id
         qos = topics.sensor_qos(mode)
         self._own = self.node.create_publisher(BodyMotion, topics.motion_topic(agent_id), qos)
         self._poses = {j: self.node.create_publisher(RelativePose, topics.relative_pose_topic(agent_id, j), qos)
-                       for j in neighbours}
-        self._motions = {j: self.node.create_publisher(BodyMotion, topics.neighbour_motion_topic(agent_id, j), qos)
-                         for j in neighbours}
+                       for j in neighbors}
+        self._motions = {j: self.node.create_publisher(BodyMotion, topics.neighbor_motion_topic(agent_id, j), qos)
+                         for j in neighbors}
         self._gnss = self.node.create_publisher(PointStamped, topics.GNSS_TOPIC, qos) if gnss else None
         self._clock = self.node.create_publisher(Clock, topics.CLOCK_TOPIC, topics.clock_qos())
         self.cmds: dict[int, list[ControlInput]] = defaultdict(list)
@@ -120,7 +120,7 @@ class SensorScript:
         self._own.publish(msg)
 
     def link(self, j: int, t: float, link: Link, parts: str = "pose+motion") -> None:
-        """Publish neighbour j's relative pose and/or motion stamped t."""
+        """Publish neighbor j's relative pose and/or motion stamped t."""
         if "pose" in parts.split("+"):
             pose = RelativePose(observer_id=self.agent_id, target_id=j, dx=link.dx, dy=link.dy, dtheta=link.dtheta)
             pose.header.stamp = time_msg(ns(t))

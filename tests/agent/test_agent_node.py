@@ -1,8 +1,8 @@
 """The agent node in-process against a scripted sensor publisher (docs/design.md sections 1-3).
 
-Agent 6 of Example 1 (vessel, neighbours 1 and 5) sits at rest with its neighbours at rest, so
+Agent 6 of Example 1 (vessel, neighbors 1 and 5) sits at rest with its neighbors at rest, so
 every expected number follows by hand from Eq. (5): with heading 0 the formation error is
-e = -sum_j w_j (rel_j + d_6j), the weights renormalised over the neighbours in use.
+e = -sum_j w_j (rel_j + d_6j), the weights renormalised over the neighbors in use.
 """
 from __future__ import annotations
 
@@ -29,7 +29,7 @@ from sensor_script import Link, Motion, SensorScript, finite, ns
 
 NOMINAL, DEGRADED, HOLD = FormationStatus.NOMINAL, FormationStatus.DEGRADED, FormationStatus.HOLD
 EQ29 = PARAMETER_SETS["eq29"][1]
-# rel_j + d_6j: neighbour 1 -> (0, 0.5), neighbour 5 -> (0, 0.2); raw weights 2 : 3 = 0.4 : 0.6.
+# rel_j + d_6j: neighbor 1 -> (0, 0.5), neighbor 5 -> (0, 0.2); raw weights 2 : 3 = 0.4 : 0.6.
 LINK_1 = Link(-1.0, 0.5)
 LINK_5 = Link(-2.0, 1.2)
 BOTH = {1: LINK_1, 5: LINK_5}
@@ -51,10 +51,10 @@ def leader_parameters(**changes) -> dict:
     return {k: v for k, v in params.items() if v is not None}
 
 
-def start(ros_context, executor, agent_id=6, neighbours=(1, 5), gnss=False, **changes):
+def start(ros_context, executor, agent_id=6, neighbors=(1, 5), gnss=False, **changes):
     params = leader_parameters(**changes) if agent_id == 0 else follower_parameters(**changes)
     node = AgentNode(agent_id, parameter_overrides=params, context=ros_context)
-    script = SensorScript(ros_context, agent_id, neighbours, params.get("mode", "lockstep"), gnss)
+    script = SensorScript(ros_context, agent_id, neighbors, params.get("mode", "lockstep"), gnss)
     executor.add_node(node)
     executor.add_node(script.node)
     assert script.wait_ready(), "agent topics not matched"
@@ -85,7 +85,7 @@ def test_lockstep_answers_each_stamp_exactly_once(ros_context, executor):
     _, script = start(ros_context, executor)
     stamps = [k * 0.01 for k in range(6)]
     for k, t in enumerate(stamps):
-        # Step 0 sends the own motion first: computed early it would have no neighbour (HOLD).
+        # Step 0 sends the own motion first: computed early it would have no neighbor (HOLD).
         script.step(t, BOTH, own_first=k in (0, 3))
         status = script.answered(t)
         assert (status.mode, list(status.neighbors_used)) == (NOMINAL, [1, 5])
@@ -100,7 +100,7 @@ def test_lockstep_answers_each_stamp_exactly_once(ros_context, executor):
     assert sorted(script.cmds) == [ns(t) for t in stamps] + [ns(0.5)]
 
 
-def test_link_loss_degrades_renormalises_and_takes_the_neighbour_back(ros_context, executor):
+def test_link_loss_degrades_renormalises_and_takes_the_neighbor_back(ros_context, executor):
     _, script = start(ros_context, executor)
     for k in range(3):
         script.step(k * 0.01, BOTH)
@@ -178,11 +178,11 @@ def test_a_resent_stamp_gets_the_cached_command_again(ros_context, executor):
 
 
 def test_leader_waits_for_its_gnss_and_tracks_its_path(ros_context, executor):
-    _, script = start(ros_context, executor, agent_id=0, neighbours=(), gnss=True)
+    _, script = start(ros_context, executor, agent_id=0, neighbors=(), gnss=True)
     script.own(0.0)
     script.gnss(0.0, 0.5, -0.2)
     status = script.answered(0.0)
-    # Its one neighbour is the path reference (t, 0), at (0, 0) at t = 0: e = p_0 - ref. The heading
+    # Its one neighbor is the path reference (t, 0), at (0, 0) at t = 0: e = p_0 - ref. The heading
     # error is against the LOS heading of the default preset: e_n = -0.2 m, U = 1 m/s, so
     # c_lim = 0.5 / sqrt(1.25), sigma = -0.1 / sqrt(1 + (0.1 / c_lim)^2) and theta_c = atan(-sigma).
     assert (status.mode, list(status.neighbors_used), list(status.weights_used)) == (NOMINAL, [0], [1.0])
@@ -200,7 +200,7 @@ def test_realtime_mode_commands_on_each_own_motion(ros_context, executor):
     sent = []
     for k in range(400):
         t = k * 0.01
-        # After 5 commands neighbour 5 goes silent.
+        # After 5 commands neighbor 5 goes silent.
         script.step(t, BOTH if len(script.cmd_log) < 5 else {1: LINK_1})
         sent.append(ns(t))
         if degraded():
@@ -219,7 +219,7 @@ def test_realtime_mode_commands_on_each_own_motion(ros_context, executor):
     ({"weights": [1.0]}, "weights has 1 entries for 2 neighbors"),
     ({"vehicle.kind": "boat"}, "vehicle.kind must be one of"),
     ({"vehicle.m11": None}, "missing parameter(s) m11"),
-    ({"offsets_x": ["1", "os.system(1)"]}, "offset of neighbour 5"),
+    ({"offsets_x": ["1", "os.system(1)"]}, "offset of neighbor 5"),
     ({"gains.k3": 1.0}, "unknown parameter(s) gains.k3"),
     ({"gains.k1": -1.0}, "k1 must be > 0"),
     ({"gains.k1": "three"}, "parameter gains.k1 must be of type double"),

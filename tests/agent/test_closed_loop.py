@@ -31,9 +31,9 @@ def build(agents, edges, faults=()):
         leader=LeaderConfig("virtual", PATH), faults=tuple(faults), control_period_s=PERIOD))
     controllers = {}
     for i, kind, params, _ in agents:
-        neighbours = {j: (w, offset) for j, target, w, offset in edges if target == i}
+        neighbors = {j: (w, offset) for j, target, w, offset in edges if target == i}
         controllers[i] = FormationController(make_vehicle(kind, params),
-                                             ControllerConfig(neighbours, phi=0.05, control_period_s=PERIOD))
+                                             ControllerConfig(neighbors, phi=0.05, control_period_s=PERIOD))
     return world, controllers
 
 

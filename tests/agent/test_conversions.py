@@ -8,7 +8,7 @@ from hetform_msgs.msg import BodyMotion, FormationStatus, RelativePose
 
 from hetform_agent.controller import ControlOutput, Mode, OwnMotion
 from hetform_agent.conversions import (
-    body_motion, control_input, formation_status, gnss_xy, neighbour_sample, relative_pose, seconds, stamp_ns,
+    body_motion, control_input, formation_status, gnss_xy, neighbor_sample, relative_pose, seconds, stamp_ns,
     time_msg,
 )
 
@@ -52,8 +52,8 @@ def test_relative_pose_and_gnss_reject_non_finite():
     assert gnss_xy(point) is None
 
 
-def test_neighbour_sample_joins_pose_and_broadcast_motion():
-    sample = neighbour_sample(5, (1.0, -2.0, 0.5), body_motion(motion_msg()))
+def test_neighbor_sample_joins_pose_and_broadcast_motion():
+    sample = neighbor_sample(5, (1.0, -2.0, 0.5), body_motion(motion_msg()))
     assert (sample.id, sample.t, sample.dx, sample.dy, sample.dtheta) == (5, 1.23, 1.0, -2.0, 0.5)
     assert (sample.heading, sample.v_x, sample.v_y, sample.omega, sample.dv_x, sample.dv_y, sample.domega) == \
         (0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0)

@@ -22,7 +22,7 @@ from hetform_agent.feasible_heading import (
     omegabar_rate_second_order,
 )
 from hetform_agent.feedback_transformation import tau1_surge, tau2_yaw
-from hetform_agent.neighbours import FusionTerm, NeighbourSample, fuse
+from hetform_agent.neighbors import FusionTerm, NeighborSample, fuse
 from hetform_agent.offsets import Offset
 from hetform_agent.vehicles import make_vehicle
 
@@ -47,23 +47,23 @@ def test_tau1_by_hand_with_a_quarter_turn():
     assert tau1_surge(0.0, 1.0, 0.2, 0.3, 0.0, heading, LAMBDA, 0.0) == pytest.approx(-0.96)
 
 
-# Two neighbours moving along smooth known trajectories (world position and its derivatives).
-def _neighbour_1(t):
+# Two neighbors moving along smooth known trajectories (world position and its derivatives).
+def _neighbor_1(t):
     return ((1.0 + 1.2 * t + 0.3 * math.sin(0.8 * t), -2.0 + 0.4 * t + 0.2 * math.cos(1.1 * t)),
             (1.2 + 0.24 * math.cos(0.8 * t), 0.4 - 0.22 * math.sin(1.1 * t)),
             (-0.192 * math.sin(0.8 * t), -0.242 * math.cos(1.1 * t)),
             0.3 + 0.2 * t, 0.2)
 
 
-def _neighbour_2(t):
+def _neighbor_2(t):
     return ((-1.0 + 1.0 * t, 1.0 + 0.5 * math.sin(0.6 * t)),
             (1.0, 0.3 * math.cos(0.6 * t)),
             (0.0, -0.18 * math.sin(0.6 * t)),
             -0.4 * t, -0.4)
 
 
-NEIGHBOURS = {1: (0.4, _neighbour_1, Offset.from_strings("0.5*cos(0.5*t) - 1", "0.5*sin(0.5*t)")),
-              2: (0.6, _neighbour_2, Offset.constant(-0.5, 1.0))}
+NEIGHBORS = {1: (0.4, _neighbor_1, Offset.from_strings("0.5*cos(0.5*t) - 1", "0.5*sin(0.5*t)")),
+              2: (0.6, _neighbor_2, Offset.constant(-0.5, 1.0))}
 
 
 def _disturbance(t):
@@ -72,15 +72,15 @@ def _disturbance(t):
 
 
 def _samples(t, x, y, theta):
-    """Neighbour samples as agent i at (x, y, theta) measures them: Eq. (6)'s inputs."""
+    """Neighbor samples as agent i at (x, y, theta) measures them: Eq. (6)'s inputs."""
     c, s = math.cos(theta), math.sin(theta)
     terms = []
-    for j, (weight, trajectory, offset) in NEIGHBOURS.items():
+    for j, (weight, trajectory, offset) in NEIGHBORS.items():
         (px, py), (vx, vy), (ax, ay), heading, omega = trajectory(t)
         cj, sj = math.cos(heading), math.sin(heading)
         v_x, v_y = cj * vx + sj * vy, -sj * vx + cj * vy
         a_x, a_y = cj * ax + sj * ay, -sj * ax + cj * ay
-        sample = NeighbourSample(j, t, c * (px - x) + s * (py - y), -s * (px - x) + c * (py - y),
+        sample = NeighborSample(j, t, c * (px - x) + s * (py - y), -s * (px - x) + c * (py - y),
                                  heading - theta, heading, v_x, v_y, omega,
                                  a_x + omega * v_y, a_y - omega * v_x, 0.0)
         terms.append(FusionTerm(weight, sample, *offset.evaluate(t)))
@@ -90,7 +90,7 @@ def _samples(t, x, y, theta):
 def _pbar_derivatives(t):
     """pbar' and pbar'' straight from the trajectories, independent of agent i."""
     vx = vy = ax = ay = 0.0
-    for weight, trajectory, offset in NEIGHBOURS.values():
+    for weight, trajectory, offset in NEIGHBORS.values():
         _, v, a, _, _ = trajectory(t)
         _, d_dot, d_ddot = offset.evaluate(t)
         vx += weight * (v[0] + d_dot[0])

@@ -54,7 +54,7 @@ def test_zero_input_is_no_stop_for_the_frictionless_robot():
     assert state[3] == pytest.approx(1.0) and state[0] == pytest.approx(10.0)  # coasting at 1 m/s
 
 
-def test_the_controller_uses_the_rest_manoeuvre_when_no_neighbour_is_left():
+def test_the_controller_uses_the_rest_manoeuvre_when_no_neighbor_is_left():
     vehicle = make_vehicle("vessel_diagonal", "eq29")
     config = ControllerConfig({1: (1.0, Offset.constant(0.0, 0.0))}, k1=3.0, k2=3.0, phi=0.05,
                               actuator_min=(-1.0, -0.2), actuator_max=(1.0, 0.2))

@@ -19,7 +19,7 @@ from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import Marker, MarkerArray
 
 from hetform_agent.topics import (CLOCK_TOPIC, GROUND_TRUTH_TOPIC, MARKERS_TOPIC, clock_qos, cmd_topic,
-                                  command_qos, markers_qos, motion_topic, neighbour_motion_topic, record_qos,
+                                  command_qos, markers_qos, motion_topic, neighbor_motion_topic, record_qos,
                                   relative_pose_topic, sensor_qos, status_topic)
 from hetform_bringup.testing import BackgroundExecutor, unique_domain_id
 from hetform_msgs.msg import BodyMotion, ControlInput, FormationStatus, GroundTruth, RelativePose, VehicleState
@@ -43,7 +43,7 @@ TOPICS = [
     (status_topic(i), "hetform_msgs/msg/FormationStatus"))
 ] + [t for j, i in EDGES for t in (
     (relative_pose_topic(i, j), "hetform_msgs/msg/RelativePose"),
-    (neighbour_motion_topic(i, j), "hetform_msgs/msg/BodyMotion"))]
+    (neighbor_motion_topic(i, j), "hetform_msgs/msg/BodyMotion"))]
 
 MESSAGE_TYPES = {
     "rosgraph_msgs/msg/Clock": Clock, "hetform_msgs/msg/GroundTruth": GroundTruth,
@@ -131,7 +131,7 @@ def step_messages(k: int) -> list[tuple[str, object]]:
             _stamp(rel, k)
             motion = BodyMotion(id=j, heading=0.2 * t)
             _stamp(motion, k)
-            out += [(relative_pose_topic(i, j), rel), (neighbour_motion_topic(i, j), motion)]
+            out += [(relative_pose_topic(i, j), rel), (neighbor_motion_topic(i, j), motion)]
     for i in FOLLOWERS:
         own = BodyMotion(id=i, heading=pose(i, t)[2], links_up=[j for j, n in EDGES if n == i and link_up(j, i, t)])
         own.header.frame_id = f"agent_{i}/base_link"

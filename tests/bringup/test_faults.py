@@ -222,7 +222,7 @@ def test_example2_with_a_50_ms_delay_on_0_to_1_converges_in_lockstep_and_agent_1
 
 
 def test_a_restarted_agent_rejoins_and_its_links_come_back(tmp_path, domain_id, ros_context, executor):
-    """Agent 1 of quickstart is killed (agent 2, its only neighbour's follower, holds), then started
+    """Agent 1 of quickstart is killed (agent 2, its only neighbor's follower, holds), then started
     again by hand with `hetform node agent`: the simulator relays it again and agent 2 follows again."""
     import subprocess
     import sys

@@ -21,9 +21,9 @@ def test_generated_formations_pass_the_scenario_checker(n):
     scenario = loads(ring_formation(n))
     assert [p.render("gen") for p in check_scenario(scenario) if p.level == "error"] == []
     assert sorted(a.id for a in scenario.agents) == list(range(1, n + 1))
-    neighbours = {a.id: [nb.id for nb in a.neighbors] for a in scenario.agents}
-    assert all(len(js) == 1 for js in neighbours.values()), "one parent each: a spanning tree"
-    assert tree_depth(neighbours) == len(ring_counts(n)) >= 3
+    neighbors = {a.id: [nb.id for nb in a.neighbors] for a in scenario.agents}
+    assert all(len(js) == 1 for js in neighbors.values()), "one parent each: a spanning tree"
+    assert tree_depth(neighbors) == len(ring_counts(n)) >= 3
     kinds = {scenario.vehicle(a.vehicle).kind for a in scenario.agents}
     assert kinds == {"vessel_diagonal", "diff_drive"}
     assert scenario.pattern.rate_rad_s == 0.5

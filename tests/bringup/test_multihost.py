@@ -30,7 +30,7 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(400),
 PROBE = Path(__file__).with_name("netns_probe.py")
 HOST_LINE = re.compile(r"^host ([A-Z]) \((\S+), ([\d.]+)\): (.*)$")
 COUNT_LINE = re.compile(r"^\s+(\d+)\s+(/\S+)$", re.M)
-EXAMPLE2_NEIGHBOURS = {1: [0], 2: [1], 3: [1, 4], 4: [0], 5: [4]}
+EXAMPLE2_NEIGHBORS = {1: [0], 2: [1], 3: [1, 4], 4: [0], 5: [4]}
 
 
 class Run:
@@ -157,19 +157,19 @@ def test_realtime_over_hosts_reports_its_latency_next_to_one_host(tmp_path, doma
 
 
 def test_graph_premise_holds_across_hosts_and_sigterm_removes_everything(tmp_path, domain_id):
-    """Seen from host C: every follower subscribes only to its own and its neighbours' topics.
+    """Seen from host C: every follower subscribes only to its own and its neighbors' topics.
     Every node runs in its host's namespace, the root namespace is untouched, and SIGTERM
     stops every process and removes every namespace."""
     root_before = _root_links()
     run = Run(["example2_triangle", "--hosts", "3", "--duration", "600", "--no-record"], tmp_path / "run", domain_id)
     try:
         assert wait_for(lambda: len(run.hosts) == 3, 60), run.lines
-        graph = run.probe("C", "graph", *map(str, EXAMPLE2_NEIGHBOURS))
+        graph = run.probe("C", "graph", *map(str, EXAMPLE2_NEIGHBORS))
         assert graph.returncode == 0, graph.stderr[-2000:]
         seen = {int(k): set(v) for k, v in json.loads(graph.stdout.splitlines()[-1]).items()}
-        for i, neighbours in EXAMPLE2_NEIGHBOURS.items():
+        for i, neighbors in EXAMPLE2_NEIGHBORS.items():
             allowed = {f"/agent_{i}/motion", "/clock"} | {
-                f"/agent_{i}/neighbors/agent_{j}/{kind}" for j in neighbours for kind in ("relative_pose", "motion")}
+                f"/agent_{i}/neighbors/agent_{j}/{kind}" for j in neighbors for kind in ("relative_pose", "motion")}
             assert seen[i] == allowed, (i, seen[i] ^ allowed)
         pids = {letter: set(_netns_pids(netns)) for letter, (netns, _, _) in run.hosts.items()}
         assert run.proc.pid in pids["A"]  # the launcher's watch is a participant on host A

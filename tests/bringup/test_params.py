@@ -120,11 +120,11 @@ def test_follower_parameters_of_example1_agent_6():
         assert got == pytest.approx((c * rel[0] - s * rel[1], s * rel[0] + c * rel[1]))
 
 
-def test_vehicle_leader_has_a_path_and_no_neighbour_topics():
+def test_vehicle_leader_has_a_path_and_no_neighbor_topics():
     sc = S.load(S.resolve("example1_pentagram"))
     params = P.agent_parameters(sc, 0)
     assert params["role"] == "leader" and params["id"] == 0 and params["use_sim_time"] is True
-    # its one neighbour, the path's reference point, is computed on board: no link topics
+    # its one neighbor, the path's reference point, is computed on board: no link topics
     assert not {"neighbors", "weights", "offsets_x", "offsets_y"} & set(params)
     assert (params["path.type"], params["path.x"], params["path.y"]) == ("expression", "t", "0")
     assert "path.waypoints" not in params and "path.speed" not in params

@@ -49,7 +49,7 @@ def test_example1_pentagram_converges_despite_the_link_breaks(tmp_path, domain_i
     assert np.all(rms[t >= 30.0] < 0.1), f"RMS {rms[t >= 30.0].max():.3f} m after 30 s"
     assert np.all(rms[t >= 35.0] < 0.01), f"RMS {rms[t >= 35.0].max():.4f} m after 35 s"
     assert rms[0] > 1.0  # it started far away: the test is not vacuous
-    # The breaks at 5 s: agents 6 and 9 drop a neighbour, renormalise and report DEGRADED.
+    # The breaks at 5 s: agents 6 and 9 drop a neighbor, renormalise and report DEGRADED.
     run = load_run(tmp_path / "run" / "bag")
     for agent in (6, 9):
         stamps, modes = run.modes[agent]
@@ -121,7 +121,7 @@ ALLOWED = {
 
 
 def test_live_graph_premise_then_ctrl_c_leaves_no_child(tmp_path, domain_id, ros_context, executor):
-    """No follower subscribes to anything but its own motion, its neighbours' links and /clock;
+    """No follower subscribes to anything but its own motion, its neighbors' links and /clock;
     Ctrl-C then stops every process and leaves a finalised bag whose counts match its messages."""
     from hetform_agent.topics import GROUND_TRUTH_TOPIC
     from hetform_msgs.msg import GroundTruth

@@ -103,7 +103,7 @@ def test_example1_offsets_put_every_follower_on_its_rotating_pentagram_vertex(t)
     for i, (radius, degrees) in vertex.items():
         rel = rotate((radius * math.cos(math.radians(degrees)), radius * math.sin(math.radians(degrees))), 0.5 * t)
         assert positions[i] == pytest.approx((leader[0] + rel[0], leader[1] + rel[1]), abs=1e-9), i
-    # agents 6 and 9 hear two neighbours: each one alone must already place them on the vertex
+    # agents 6 and 9 hear two neighbors: each one alone must already place them on the vertex
     for a in (sc.agent(6), sc.agent(9)):
         for n in a.neighbors:
             alone = (positions[n.id][0] + offset_at(n, t)[0], positions[n.id][1] + offset_at(n, t)[1])
@@ -149,7 +149,7 @@ def test_quickstart_is_small_short_and_starts_near_its_formation_but_off_its_lat
     slots = nominal_positions(sc, (0.0, 0.0), 0.0)
     for a in sc.agents:
         assert math.dist(a.initial_pose[:2], slots[a.id]) < 1.5
-    # Lateral (y) error against each neighbour's start, which only the LOS guidance closes.
+    # Lateral (y) error against each neighbor's start, which only the LOS guidance closes.
     vessel, robot = sc.agents
     assert abs(vessel.initial_pose[1] - 1.5) == pytest.approx(0.5)
     assert abs(robot.initial_pose[1] - (vessel.initial_pose[1] - 3.0)) == pytest.approx(0.6)
@@ -228,7 +228,7 @@ def test_pattern_offsets_rotate_with_phase_and_explicit_offsets_win():
     assert [n.weight for n in sc.agents[1].neighbors] == [0.5, 0.5]  # equal weights by default
 
 
-def test_neighbour_list_of_ids_gets_equal_weights():
+def test_neighbor_list_of_ids_gets_equal_weights():
     sc = loads(MINIMAL.replace("neighbors: [{id: 1, offset: [0.0, -2.0]}]", "neighbors: [0, 1]")
                + "pattern: {vertices: {1: [0, 1], 2: [0, -1]}}\n")
     assert [(n.id, n.weight) for n in sc.agents[1].neighbors] == [(0, 0.5), (1, 0.5)]

@@ -2,7 +2,7 @@
 
 A stand-in is the agent side of the lockstep protocol and nothing else: it subscribes to
 exactly the topics a real agent subscribes to (own motion, relative pose + motion of each
-neighbour, and GNSS for agent 0, a vehicle leader), and answers every own-motion stamp with a
+neighbor, and GNSS for agent 0, a vehicle leader), and answers every own-motion stamp with a
 command stamped the same, re-sending its cached answer when a stamp repeats. Messages are taken raw (CDR) and only the stamp is decoded,
 so a stand-in costs the simulator's executor as little as possible; ``record=True`` also keeps
 every received message, deserialised, for assertions.
@@ -43,7 +43,7 @@ class StandinAgent(Node):
 
     :param context: the rclpy context.
     :param agent_id: the agent it stands in for.
-    :param neighbours: ids j of its in-edges j -> agent_id.
+    :param neighbors: ids j of its in-edges j -> agent_id.
     :param command: the fixed physical inputs, or a function of the step time returning them.
     :param actuator_names: names sent with each command.
     :param mode: ``lockstep`` or ``realtime`` (picks the topics' QoS).
@@ -56,7 +56,7 @@ class StandinAgent(Node):
     :param drop_first: the first this many own-motion messages are ignored, as if lost.
     """
 
-    def __init__(self, context: Context, agent_id: int, neighbours: Sequence[int] = (),
+    def __init__(self, context: Context, agent_id: int, neighbors: Sequence[int] = (),
                  command: Sequence[float] | CommandFn = (0.0, 0.0),
                  actuator_names: Sequence[str] = ("F", "T"), mode: str = "lockstep",
                  record: bool = False, answer: bool = True, stop_at: float | None = None,
@@ -84,9 +84,9 @@ class StandinAgent(Node):
                                      sensor_qos, raw=True, event_callbacks=sub_events)
         self.motions: list[BodyMotion] = []
         self.links: dict[tuple[str, int], list] = {}
-        for j in neighbours:
+        for j in neighbors:
             for kind, msg_type, topic in (("relative_pose", RelativePose, topics.relative_pose_topic(agent_id, j)),
-                                          ("motion", BodyMotion, topics.neighbour_motion_topic(agent_id, j))):
+                                          ("motion", BodyMotion, topics.neighbor_motion_topic(agent_id, j))):
                 received = self.links.setdefault((kind, j), [])
                 self.create_subscription(
                     msg_type, topic, self._link_recorder(received, msg_type), sensor_qos,

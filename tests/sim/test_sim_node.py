@@ -55,8 +55,8 @@ def chain_agents(context, commands: dict[int, object] | None = None, mode: str =
     """Stand-ins for the chain; ``options["agent_<i>"]`` are extra StandinAgent keyword arguments."""
     commands = {0: leader_command, 1: (0.01, 0.012), 2: (0.8, 0.0), **(commands or {})}
     names = {0: VESSEL, 1: ROBOT, 2: VESSEL}
-    neighbours = {0: [], 1: [0], 2: [1]}
-    return {i: StandinAgent(context, i, neighbours[i], commands[i], names[i], mode=mode, record=True,
+    neighbors = {0: [], 1: [0], 2: [1]}
+    return {i: StandinAgent(context, i, neighbors[i], commands[i], names[i], mode=mode, record=True,
                             **options.get(f"agent_{i}", {})) for i in range(3)}
 
 
@@ -127,7 +127,7 @@ def test_ground_truth_matches_the_commands_and_frames():
         t_prev = stamp_seconds(msg.header.stamp) - 0.01
         assert tuple(msg.vehicles[0].actuators) == pytest.approx(leader_command(t_prev), abs=1e-12)
         assert tuple(msg.vehicles[1].actuators) == (0.01, 0.012)
-    # Follower 2's true error is Eq. (5) with its one neighbour 1 and offset (-2 cos 0.5t, sin 0.5t).
+    # Follower 2's true error is Eq. (5) with its one neighbor 1 and offset (-2 cos 0.5t, sin 0.5t).
     last = truths[-1]
     t = stamp_seconds(last.header.stamp)
     one, two = last.vehicles[1], last.vehicles[2]
@@ -305,12 +305,12 @@ def test_publishes_exactly_the_topics_of_the_graph(ros_context):
               topics.RUN_STATS_TOPIC}
     published, subscribed = _graph(ros_context, virtual_leader())
     assert published == common | {topics.motion_topic(1), topics.relative_pose_topic(1, 0),
-                                  topics.neighbour_motion_topic(1, 0)}
+                                  topics.neighbor_motion_topic(1, 0)}
     assert subscribed == {topics.cmd_topic(1), topics.NODE_EXITS_TOPIC}
     published, subscribed = _graph(ros_context, {**chain(), "participants": ["recorder"], "markers_rate_hz": 0.0})
     assert published == {topics.CLOCK_TOPIC, topics.GROUND_TRUTH_TOPIC, topics.GNSS_TOPIC, topics.AGENT_EVENTS_TOPIC,
                          topics.RUN_STATS_TOPIC} | {topics.motion_topic(i) for i in range(3)} | {
-        f(i, j) for j, i in ((0, 1), (1, 2)) for f in (topics.relative_pose_topic, topics.neighbour_motion_topic)}
+        f(i, j) for j, i in ((0, 1), (1, 2)) for f in (topics.relative_pose_topic, topics.neighbor_motion_topic)}
     assert subscribed == {topics.cmd_topic(i) for i in range(3)} | {topics.progress_topic("recorder"),
                                                                      topics.NODE_EXITS_TOPIC}
 

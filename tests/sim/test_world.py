@@ -364,7 +364,7 @@ def test_noise_has_the_configured_standard_deviations_and_no_bias():
     assert max(abs(r) for r in lag1) < 0.1
 
 
-def test_a_neighbour_broadcasts_what_it_senses():
+def test_a_neighbor_broadcasts_what_it_senses():
     pairs, _, _ = _twins(_chain(n=3), 5)
     for noisy, _ in pairs:
         assert noisy.links[(0, 1)].motion == noisy.own[0]

@@ -19,7 +19,7 @@ leader:
 
 # The two arms of the V are chains 0->1->3->5 (left) and 0->2->4->6 (right), each link
 # 3 m back and 3 m out (the V's slots: 1 at (-3, 3), 3 at (-6, 6), 5 at (-9, 9), mirrored for
-# 2, 4, 6). Initial errors against each neighbour's start, along / across the line [m]:
+# 2, 4, 6). Initial errors against each neighbor's start, along / across the line [m]:
 # 1: -0.5 / -2.0, 2: +0.5 / -1.5, 3: -0.5 / +2.5, 4: +0.5 / +1.0, 5: -0.5 / -3.0, 6: +0.5 / -1.5.
 agents:
   - {id: 1, vehicle: vessel29, initial_pose: [-3.5, 1.0, 0.0], neighbors: [{id: 0, offset: [-3.0, 3.0]}]}

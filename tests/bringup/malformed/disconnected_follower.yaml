@@ -1,4 +1,4 @@
-# expect: agents[2].neighbors: agent 3 has no neighbours: it is not reachable from the leader (Assumption 2)
+# expect: agents[2].neighbors: agent 3 has no neighbors: it is not reachable from the leader (Assumption 2)
 vehicles:
   vessel: {kind: vessel_diagonal, parameters: eq29}
   robot: {kind: diff_drive, parameters: eq31}

@@ -1,6 +1,6 @@
-"""Neighbour fusion, Eq. (6), and the link bookkeeping around it (docs/design.md#lost-links).
+"""Neighbor fusion, Eq. (6), and the link bookkeeping around it (docs/design.md#lost-links).
 
-Agent i never knows a world position. From its ranging of neighbour j (j's pose in i's body
+Agent i never knows a world position. From its ranging of neighbor j (j's pose in i's body
 frame), j's broadcast body motion and the offsets d_ij(t) it forms, in the world frame,
 
     pbar - p_i   = sum_j w_j (R(theta_i) rel_j + d_ij)                  (Eq. (6) minus p_i)
@@ -8,7 +8,7 @@ frame), j's broadcast body motion and the offsets d_ij(t) it forms, in the world
     pbar''       = sum_j w_j (R(theta_j) (v_j' + omega_j x v_j) + d_ij'')
 
 and the position error in its own body frame e_b = R(theta_i)^T (p_i - pbar). The weights are
-renormalised over the neighbours in use, so they sum to 1 after a link is lost.
+renormalised over the neighbors in use, so they sum to 1 after a link is lost.
 """
 from __future__ import annotations
 
@@ -43,8 +43,8 @@ class OwnMotion:
 
 
 @dataclass(frozen=True)
-class NeighbourSample:
-    """What agent i knows of neighbour j at time t.
+class NeighborSample:
+    """What agent i knows of neighbor j at time t.
 
     dx, dy, dtheta: j's pose relative to i, expressed in i's body frame (the RelativePose
     message). heading .. domega: j's broadcast BodyMotion (world heading, body-frame velocities
@@ -71,13 +71,13 @@ class NeighbourSample:
 
 @dataclass(frozen=True)
 class FusionTerm:
-    """One neighbour's contribution to Eq. (6): its weight, measurement and offset d_ij(t).
+    """One neighbor's contribution to Eq. (6): its weight, measurement and offset d_ij(t).
 
     d, d_dot, d_ddot are the offset and its derivatives in the world frame.
     """
 
     weight: float
-    sample: NeighbourSample
+    sample: NeighborSample
     d: Vec2
     d_dot: Vec2
     d_ddot: Vec2
@@ -89,26 +89,26 @@ class Fusion:
 
     e_b: R(theta_i)^T (p_i - pbar), the position error in i's body frame [m].
     pbar_dot, pbar_ddot: world-frame derivatives of pbar [m/s, m/s^2].
-    neighbours, weights: the neighbours used and their renormalised weights (sum 1).
+    neighbors, weights: the neighbors used and their renormalised weights (sum 1).
     """
 
     e_b: Vec2
     pbar_dot: Vec2
     pbar_ddot: Vec2
-    neighbours: tuple[int, ...]
+    neighbors: tuple[int, ...]
     weights: tuple[float, ...]
 
 
 class FusionError(ValueError):
-    """Fusion asked for with no neighbour or weights that do not sum to a positive number."""
+    """Fusion asked for with no neighbor or weights that do not sum to a positive number."""
 
 
 class LinkTimeoutError(ValueError):
     """A link timeout that is negative or not finite."""
 
 
-def neighbour_world_motion(sample: NeighbourSample) -> tuple[Vec2, Vec2]:
-    """World velocity and acceleration of neighbour j from its broadcast body motion.
+def neighbor_world_motion(sample: NeighborSample) -> tuple[Vec2, Vec2]:
+    """World velocity and acceleration of neighbor j from its broadcast body motion.
 
     pdot_j = R(theta_j) (v_x, v_y);  pddot_j = R(theta_j) (dv_x - omega v_y, dv_y + omega v_x),
     the derivative of R(theta_j) v_j with theta_j' = omega_j.
@@ -131,13 +131,13 @@ def fuse(own_heading: float, terms: Sequence[FusionTerm]) -> Fusion:
     with the weights renormalised to sum 1 over ``terms``.
 
     :param own_heading: theta_i, world frame [rad].
-    :param terms: the neighbours in use with their weights and offsets.
+    :param terms: the neighbors in use with their weights and offsets.
     :returns: the fused desired motion.
     :raises FusionError: with no terms or a non-positive weight sum.
     """
     total = sum(term.weight for term in terms)
     if not terms or not total > 0.0:
-        raise FusionError("fusion needs at least one neighbour with positive weight")
+        raise FusionError("fusion needs at least one neighbor with positive weight")
     c, s = math.cos(own_heading), math.sin(own_heading)
     e_x = e_y = v_x = v_y = a_x = a_y = 0.0
     weights = []
@@ -147,7 +147,7 @@ def fuse(own_heading: float, terms: Sequence[FusionTerm]) -> Fusion:
         d_x, d_y = term.d
         e_x -= w * (term.sample.dx + c * d_x + s * d_y)
         e_y -= w * (term.sample.dy - s * d_x + c * d_y)
-        pdot, pddot = neighbour_world_motion(term.sample)
+        pdot, pddot = neighbor_world_motion(term.sample)
         v_x += w * (pdot[0] + term.d_dot[0])
         v_y += w * (pdot[1] + term.d_dot[1])
         a_x += w * (pddot[0] + term.d_ddot[0])
@@ -156,7 +156,7 @@ def fuse(own_heading: float, terms: Sequence[FusionTerm]) -> Fusion:
                   tuple(term.sample.id for term in terms), tuple(weights))
 
 
-def extrapolate(sample: NeighbourSample, own: OwnMotion) -> NeighbourSample:
+def extrapolate(sample: NeighborSample, own: OwnMotion) -> NeighborSample:
     """Advance a held sample of j to the time of agent i's motion, to first order in the gap.
 
     With gap = t_i - t_j, the world relative position grows by (pdot_j - pdot_i) gap and is
@@ -172,12 +172,12 @@ def extrapolate(sample: NeighbourSample, own: OwnMotion) -> NeighbourSample:
         return sample
     turn = -own.omega * gap
     ct, st = math.cos(turn), math.sin(turn)
-    pdot_j, _ = neighbour_world_motion(sample)
+    pdot_j, _ = neighbor_world_motion(sample)
     c, s = math.cos(own.heading), math.sin(own.heading)
     # j's velocity in i's current body frame, minus i's own body velocity: relative velocity.
     rv_x = c * pdot_j[0] + s * pdot_j[1] - own.v_x
     rv_y = -s * pdot_j[0] + c * pdot_j[1] - own.v_y
-    return NeighbourSample(
+    return NeighborSample(
         id=sample.id, t=own.t,
         dx=ct * sample.dx - st * sample.dy + rv_x * gap,
         dy=st * sample.dx + ct * sample.dy + rv_y * gap,
@@ -191,14 +191,14 @@ def extrapolate(sample: NeighbourSample, own: OwnMotion) -> NeighbourSample:
 class LinkUpdate:
     """The outcome of one step of link bookkeeping.
 
-    samples: the neighbours in use, each extrapolated to the step time; held: those among them
+    samples: the neighbors in use, each extrapolated to the step time; held: those among them
     whose sample is not fresh this step; changed: the set in use differs from the last step's;
     rejected: samples rejected this step (non-finite, stale or out of order, unknown id);
-    ages: per neighbour in use, the step time minus its sample's stamp [s] (the gap the
+    ages: per neighbor in use, the step time minus its sample's stamp [s] (the gap the
     extrapolation bridges: a delay plus any hold).
     """
 
-    samples: dict[int, NeighbourSample]
+    samples: dict[int, NeighborSample]
     held: tuple[int, ...]
     changed: bool
     rejected: int
@@ -206,32 +206,32 @@ class LinkUpdate:
 
 
 class LinkBook:
-    """Per-neighbour bookkeeping of the last accepted sample: hold, extrapolate, drop, take back.
+    """Per-neighbor bookkeeping of the last accepted sample: hold, extrapolate, drop, take back.
 
     A sample is accepted when it is finite, carries a configured id and is strictly newer than
-    the last one accepted from that neighbour. A neighbour without a fresh sample is held
+    the last one accepted from that neighbor. A neighbor without a fresh sample is held
     (extrapolated with its velocity) while its last sample arrived at most ``link_timeout_s``
     ago, then dropped; it is taken back as soon as a new sample is accepted. Silence is timed
     from the arrival, not the stamp, so a link with a constant delay keeps delivering (its
     samples are extrapolated over the delay) instead of being dropped as a break.
     """
 
-    def __init__(self, neighbour_ids: Iterable[int], link_timeout_s: float) -> None:
-        """:param neighbour_ids: the configured neighbours N_i.
-        :param link_timeout_s: longest hold of a silent neighbour [s], >= 0.
+    def __init__(self, neighbor_ids: Iterable[int], link_timeout_s: float) -> None:
+        """:param neighbor_ids: the configured neighbors N_i.
+        :param link_timeout_s: longest hold of a silent neighbor [s], >= 0.
         """
-        self._ids = tuple(sorted(set(int(j) for j in neighbour_ids)))
+        self._ids = tuple(sorted(set(int(j) for j in neighbor_ids)))
         if not (math.isfinite(link_timeout_s) and link_timeout_s >= 0.0):
             raise LinkTimeoutError(f"link_timeout_s must be finite and >= 0, got {link_timeout_s!r}")
         self._timeout_s = float(link_timeout_s)
-        self._last: dict[int, NeighbourSample] = {}
+        self._last: dict[int, NeighborSample] = {}
         self._arrived: dict[int, float] = {}
         self._in_use: tuple[int, ...] | None = None
         self._rejected_total: dict[int, int] = {}
 
     @property
     def rejected_total(self) -> dict[int, int]:
-        """Samples rejected so far, by neighbour id (unknown ids included)."""
+        """Samples rejected so far, by neighbor id (unknown ids included)."""
         return dict(self._rejected_total)
 
     def reset(self) -> None:
@@ -240,12 +240,12 @@ class LinkBook:
         self._arrived.clear()
         self._in_use = None
 
-    def update(self, own: OwnMotion, samples: Mapping[int, NeighbourSample]) -> LinkUpdate:
-        """Take this step's samples and decide which neighbours are in use at ``own.t``.
+    def update(self, own: OwnMotion, samples: Mapping[int, NeighborSample]) -> LinkUpdate:
+        """Take this step's samples and decide which neighbors are in use at ``own.t``.
 
         :param own: agent i's motion at the step time.
-        :param samples: the samples that arrived since the last step, keyed by neighbour id.
-        :returns: the neighbours in use (extrapolated to own.t) and what changed.
+        :param samples: the samples that arrived since the last step, keyed by neighbor id.
+        :returns: the neighbors in use (extrapolated to own.t) and what changed.
         """
         rejected = 0
         fresh = set()
@@ -259,7 +259,7 @@ class LinkBook:
             self._last[sample.id] = sample
             self._arrived[sample.id] = own.t
             fresh.add(sample.id)
-        in_use: dict[int, NeighbourSample] = {}
+        in_use: dict[int, NeighborSample] = {}
         ages: dict[int, float] = {}
         for j in self._ids:
             last = self._last.get(j)

@@ -1,41 +1,41 @@
-"""Neighbour fusion, Eq. (6), and link bookkeeping (docs/design.md#lost-links) against hand numbers."""
+"""Neighbor fusion, Eq. (6), and link bookkeeping (docs/design.md#lost-links) against hand numbers."""
 from __future__ import annotations
 
 import math
 
 import pytest
 
-from hetform_agent.neighbours import (
+from hetform_agent.neighbors import (
     FusionError,
     FusionTerm,
     LinkBook,
     LinkTimeoutError,
-    NeighbourSample,
+    NeighborSample,
     OwnMotion,
     extrapolate,
     fuse,
-    neighbour_world_motion,
+    neighbor_world_motion,
 )
 
 HALF_PI = 0.5 * math.pi
 
 
 def sample(j, t, dx=1.0, dy=0.0, heading=0.0, v_x=0.0, v_y=0.0, omega=0.0, dv_x=0.0, dv_y=0.0):
-    return NeighbourSample(j, t, dx, dy, heading, heading, v_x, v_y, omega, dv_x, dv_y, 0.0)
+    return NeighborSample(j, t, dx, dy, heading, heading, v_x, v_y, omega, dv_x, dv_y, 0.0)
 
 
-def test_world_motion_of_a_neighbour_by_hand():
+def test_world_motion_of_a_neighbor_by_hand():
     # heading 90 deg: body x is world +y. v = (2, 0.5) -> world (-0.5, 2);
     # body acceleration (dv_x - omega v_y, dv_y + omega v_x) = (0.1 - 0.2, -0.2 + 0.8) -> world (-0.6, -0.1).
     s = sample(2, 0.0, heading=HALF_PI, v_x=2.0, v_y=0.5, omega=0.4, dv_x=0.1, dv_y=-0.2)
-    pdot, pddot = neighbour_world_motion(s)
+    pdot, pddot = neighbor_world_motion(s)
     assert pdot == pytest.approx((-0.5, 2.0))
     assert pddot == pytest.approx((-0.6, -0.1))
 
 
-def test_fusion_of_two_neighbours_in_rotated_frames_by_hand():
-    # Own heading 90 deg. Neighbour 1 seen at (2, 0) in the body frame: world p1 - pi = (0, 2);
-    # with d1 = (-1, 0): (-1, 2). Neighbour 2 at (0, 1): world (-1, 0); d2 = (0, -3): (-1, -3).
+def test_fusion_of_two_neighbors_in_rotated_frames_by_hand():
+    # Own heading 90 deg. Neighbor 1 seen at (2, 0) in the body frame: world p1 - pi = (0, 2);
+    # with d1 = (-1, 0): (-1, 2). Neighbor 2 at (0, 1): world (-1, 0); d2 = (0, -3): (-1, -3).
     # Weights 1:3 -> 0.25, 0.75: pbar - pi = (-1, -1.75); e_b = R(90)^T (1, 1.75) = (1.75, -1).
     n1 = sample(1, 0.0, dx=2.0, dy=0.0, heading=0.0, v_x=1.0)
     n2 = sample(2, 0.0, dx=0.0, dy=1.0, heading=HALF_PI, v_x=2.0, v_y=0.5, omega=0.4, dv_x=0.1, dv_y=-0.2)
@@ -45,18 +45,18 @@ def test_fusion_of_two_neighbours_in_rotated_frames_by_hand():
     # pbar' = 0.25 ((1, 0) + (0.5, 0)) + 0.75 (-0.5, 2); pbar'' = 0.25 (0, 0.2) + 0.75 ((-0.6, -0.1) + (0.1, 0)).
     assert fusion.pbar_dot == pytest.approx((0.25 * 1.5 - 0.75 * 0.5, 1.5))
     assert fusion.pbar_ddot == pytest.approx((-0.375, 0.05 - 0.075))
-    assert fusion.neighbours == (1, 2)
+    assert fusion.neighbors == (1, 2)
     assert fusion.weights == pytest.approx((0.25, 0.75))
 
 
-def test_weights_are_renormalised_over_the_neighbours_in_use():
+def test_weights_are_renormalised_over_the_neighbors_in_use():
     n5 = sample(5, 0.0, dx=3.0, dy=-1.0)
     alone = fuse(0.0, [FusionTerm(0.6, n5, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0))])
     assert alone.weights == (1.0,)
     assert alone.e_b == pytest.approx((-3.0, 1.0))
 
 
-def test_fusion_needs_a_neighbour():
+def test_fusion_needs_a_neighbor():
     with pytest.raises(FusionError):
         fuse(0.0, [])
 
@@ -68,7 +68,7 @@ def test_extrapolation_advances_the_relative_position_with_the_relative_velocity
     assert (now.t, now.dx, now.dy) == pytest.approx((1.02, 2.02, 1.0))
     assert now.heading == pytest.approx(0.3 * 0.02)
     # Own turning at 1 rad/s in place: over 0.1 s its body frame turned by 0.1 rad, so a still
-    # neighbour appears rotated by -0.1 rad.
+    # neighbor appears rotated by -0.1 rad.
     still = sample(1, 1.0, dx=2.0, dy=0.0)
     now = extrapolate(still, OwnMotion(1.1, 0.1, 0.0, 0.0, 1.0))
     assert (now.dx, now.dy) == pytest.approx((2.0 * math.cos(0.1), -2.0 * math.sin(0.1)))
@@ -101,7 +101,7 @@ def test_stale_out_of_order_nan_and_unknown_samples_are_rejected_and_counted():
     assert book.rejected_total == {1: 2, 2: 2, 7: 1}
 
 
-def test_a_silent_neighbour_is_held_then_dropped_then_taken_back():
+def test_a_silent_neighbor_is_held_then_dropped_then_taken_back():
     book = LinkBook([1, 2], link_timeout_s=0.03)
     book.update(own(0.0), {1: sample(1, 0.0, v_x=1.0), 2: sample(2, 0.0)})
     for k in (1, 2, 3):  # held up to the timeout, extrapolated with its velocity
@@ -117,7 +117,7 @@ def test_a_silent_neighbour_is_held_then_dropped_then_taken_back():
     assert set(step.samples) == {1, 2} and step.changed and step.held == ()
 
 
-def test_no_sample_ever_means_no_neighbour_in_use():
+def test_no_sample_ever_means_no_neighbor_in_use():
     book = LinkBook([3], link_timeout_s=0.03)
     step = book.update(own(0.0), {})
     assert step.samples == {} and step.changed
