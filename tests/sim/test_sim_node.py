@@ -394,10 +394,14 @@ def test_realtime_an_agent_without_fresh_commands_is_silenced_and_rejoins():
                  lambda c: chain_agents(c, mode="realtime", agent_1={"silent": (0.4, 0.8)}))
     assert result.sim.outcome.exit_code == EXIT_OK
     deaths = [(t, why) for t, i, why in result.sim.deaths if i == 1]
-    assert deaths and deaths[0][1] == "no command for 0.1 s" and 0.5 <= deaths[0][0] < 0.9, deaths
+    # On a loaded machine a realtime agent's commands can also go stale before its silence (a death
+    # and rejoin of their own); the death the silence causes is the last one before 0.9 s.
+    before = [(t, why) for t, why in deaths if t < 0.9]
+    assert before and before[-1][1] == "no command for 0.1 s" and 0.5 <= before[-1][0] < 0.9, deaths
+    died_at = before[-1][0]
     heard = sorted(unique_by_stamp(result.agents[2].links[("relative_pose", 1)]))
     # Silenced from its death until its commands are fresh again, then relayed again.
-    assert not [t for t in heard if deaths[0][0] + 0.05 < t < 0.8]
+    assert not [t for t in heard if died_at + 0.05 < t < 0.8]
     assert [t for t in heard if t > 0.9]
     applied = {round(stamp_seconds(m.header.stamp), 9): tuple(m.vehicles[1].actuators) for m in result.truths}
     assert (0.0, 0.0) in [applied[t] for t in applied if 0.55 < t < 0.8]  # the watchdog zeroed it meanwhile
