@@ -69,8 +69,7 @@ CONTROLLER_OPTIONS = ("switching", "disturbance_estimate", "estimate_lowpass_s",
                       "los_k_i", "los_e_i", "los_i_max")
 """ControllerConfig fields a preset sets and a scenario's ``controller:`` or the node's
 ``controller.<field>`` overrides one by one (docs/design.md#sampling-safe, docs/guidance.md)."""
-_LOS_DEFAULTS: dict[str, object] = {"los_k_l": 0.5, "los_c_max": 0.5, "los_t_max": 1.0, "los_k_i": 0.0,
-                                    "los_e_i": 0.1, "los_i_max": 1.0}
+_LOS_DEFAULTS: dict[str, object] = {f"los_{f.name}": f.default for f in fields(LosGains)}
 """The LOS gains of every preset (one set for every scenario, docs/guidance.md)."""
 CONTROLLER_PRESETS: dict[str, dict[str, object]] = {
     "paper": {"switching": "tanh", "disturbance_estimate": False, "estimate_lowpass_s": 0.0,
@@ -164,12 +163,12 @@ class ControllerConfig:
     accel_lowpass_s: float = 0.0
     implicit_periods: float = 1.0
     guidance: str = "none"
-    los_k_l: float = 0.5
-    los_c_max: float = 0.5
-    los_t_max: float = 1.0
-    los_k_i: float = 0.0
-    los_e_i: float = 0.1
-    los_i_max: float = 1.0
+    los_k_l: float = LosGains.k_l
+    los_c_max: float = LosGains.c_max
+    los_t_max: float = LosGains.t_max
+    los_k_i: float = LosGains.k_i
+    los_e_i: float = LosGains.e_i
+    los_i_max: float = LosGains.i_max
 
     def __post_init__(self) -> None:
         if not self.neighbors:
