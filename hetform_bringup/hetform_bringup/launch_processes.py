@@ -1,0 +1,136 @@
+"""A run with every node in its own OS process (the default of ``hetform run``).
+
+The simulator, one process per agent node and the recorder are children of the launcher
+(:mod:`hetform_bringup.processes`); start is readiness-gated by the simulator
+(docs/design.md#lockstep, step 5), never by sleeps.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import sys
+
+from hetform_agent.common import EXIT_DIVERGED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK
+
+from .launch_plan import RunPlan
+from .launch_watch import GroundTruthWatch, Progress, await_run_stats, print_summary, watch_node
+from .params import SIMULATOR_NODE, agent_node_name
+from .scenario import STOP_AGENT
+
+
+def node_argv(kind: str, plan: RunPlan, agent_id: int | None = None) -> list[str]:
+    """The command line of one child: ``hetform node KIND`` with its parameter file (or bag and topics)."""
+    argv = [sys.executable, "-m", "hetform_bringup.cli", "node", kind, "--scenario", str(plan.scenario_path)]
+    if kind == "agent":
+        argv += ["--id", str(agent_id), "--params-file", str(plan.param_files[agent_node_name(agent_id)])]
+    elif kind == "sim":
+        argv += ["--params-file", str(plan.param_files[SIMULATOR_NODE])]
+    elif kind == "recorder":
+        argv += ["--bag", str(plan.bag), "--run-dir", str(plan.run_dir)]
+        for topic, type_name in plan.topics:
+            argv += ["--topic", f"{topic}:{type_name}"]
+    return argv
+
+
+def _child_env(plan: RunPlan) -> dict[str, str]:
+    env = dict(os.environ, ROS_DOMAIN_ID=str(plan.domain_id), PYTHONUNBUFFERED="1")
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    return env
+
+
+class _Interrupted(Exception):
+    pass
+
+
+def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, timings: list | None = None) -> int:
+    """Run every node as its own process until the simulator ends; returns the exit code.
+
+    ``wrap(name, argv)``, if given, turns a node's command line into the one to start (the
+    emulated hosts of ``--hosts`` run each node in its host's namespace).
+    :param timings: receives the simulator's RunTiming (from /sim/run_stats) if it came.
+    """
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+
+    from .processes import ProcessGroup, kill_signal_name
+
+    scenario = plan.scenario
+    argv_of = wrap or (lambda _name, argv: argv)
+    group = ProcessGroup(_child_env(plan))
+    interrupted: list[int] = []
+
+    def on_signal(signum, _frame):
+        interrupted.append(signum)
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    context = Context()
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    rclpy.init(context=context, domain_id=plan.domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
+    watch = GroundTruthWatch()
+    node = watch_node(context, watch, scenario.node_ids)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    logs = plan.run_dir / "logs"
+    stops = scenario.agent_stops()
+    reported: set[str] = set()
+    code = EXIT_OK
+    try:
+        if plan.bag is not None:
+            group.start("recorder", argv_of("recorder", node_argv("recorder", plan)), logs / "recorder.log")
+        for agent in scenario.node_ids:
+            group.start(f"agent_{agent}", argv_of(f"agent_{agent}", node_argv("agent", plan, agent)),
+                        logs / f"agent_{agent}.log")
+        sim = group.start("sim", argv_of("sim", node_argv("sim", plan)), logs / "sim.log")
+        while sim.poll() is None:
+            if interrupted:
+                raise _Interrupted
+            executor.spin_once(timeout_sec=0.05)
+            progress.update(watch)
+            latest = watch.latest
+            for agent, at_s in list(stops.items()):
+                if latest is not None and latest[0] >= at_s:
+                    group.kill(f"agent_{agent}")
+                    watch.announce_exit(agent, f"stopped by the scenario ({STOP_AGENT})")
+                    report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault {STOP_AGENT})")
+                    del stops[agent]
+            for child, exit_code in group.unexpected_exits():
+                if child.name not in reported and child.name != "sim":
+                    reported.add(child.name)
+                    if child.name.startswith("agent_"):
+                        watch.announce_exit(int(child.name[len("agent_"):]), kill_signal_name(exit_code))
+                    t = f"{latest[0]:.2f} s" if latest else "start"
+                    report(f"error: {child.name} died ({kill_signal_name(exit_code)}) at t = {t}: "
+                           f"{child.last_log_line() or 'no output'}; the others continue")
+                    code = EXIT_NODE_DIED
+        await_run_stats(executor, watch)
+        sim_code = sim.poll()
+        if sim_code < 0:
+            latest = watch.latest
+            code = EXIT_FAILED
+            report(f"error: the simulator was {kill_signal_name(sim_code)} at t = "
+                   f"{f'{latest[0]:.2f} s' if latest else 'start'}: the run is incomplete; stopping every node")
+        elif sim_code != 0:
+            reason = sim.last_log_line() or kill_signal_name(sim_code)
+            code = EXIT_DIVERGED if sim_code == EXIT_DIVERGED else EXIT_FAILED
+            report(f"error: simulator ended with {kill_signal_name(sim_code)}: {reason}")
+    except _Interrupted:
+        code = EXIT_INTERRUPTED
+        report(f"interrupted ({signal.Signals(interrupted[0]).name}): stopping every node")
+    finally:
+        progress.update(watch, force=True)
+        progress.close()
+        # The simulator first (nothing new is produced), the recorder last (it gets everything).
+        group.stop(["sim"])
+        group.stop_all(last=["recorder"])
+        executor.remove_node(node)
+        node.destroy_node()
+        context.try_shutdown()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    print_summary(plan, watch, report, timings)
+    left = group.alive_pids()
+    if left:
+        report(f"error: processes still running after the stop: {left}")
+        code = code or EXIT_FAILED
+    return code
