@@ -1,6 +1,7 @@
 """Bag round trips: what BagWriter writes, two independent readers (rosbags, mcap_ros2) decode exactly;
 schemas, hashes, QoS, counts, attachments and custom data are as rosbag2 lays them out; a truncated
-file is recovered up to its last complete chunk."""
+file is recovered up to its last complete chunk. One file for the bag_* modules (layout, qos, writer,
+reader, recover): a round trip needs them all."""
 from __future__ import annotations
 
 import array
@@ -15,8 +16,11 @@ from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2.metadata import parse_qos
 
-from hetform_bringup.bag import (BagError, BagReader, BagWriter, QosSpec, header_stamp_ns, parse_qos_yaml, qos_yaml,
-                                 recover, stamp_first)
+from hetform_bringup.bag_layout import BagError, header_stamp_ns, stamp_first
+from hetform_bringup.bag_qos import QosSpec, parse_qos_yaml, qos_yaml
+from hetform_bringup.bag_reader import BagReader
+from hetform_bringup.bag_recover import recover
+from hetform_bringup.bag_writer import BagWriter
 from hetform_bringup.interfaces import msg_definition, type_hash
 from hetform_msgs.msg import BodyMotion, ControlInput, FormationStatus, GroundTruth, RelativePose, VehicleState
 
