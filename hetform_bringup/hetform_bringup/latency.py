@@ -20,6 +20,8 @@ from typing import Mapping
 
 import numpy as np
 
+from hetform_sim.timekeeping import latency_percentiles
+
 from .bag import BagReader, header_stamp_ns
 
 _TOPIC = re.compile(r"^/agent_(\d+)/(motion|cmd)$")
@@ -39,10 +41,7 @@ class LatencyStats:
     def of(cls, latencies_s: np.ndarray) -> "LatencyStats":
         """The statistics of ``latencies_s`` (NaN figures when it is empty)."""
         x = np.asarray(latencies_s, dtype=float)
-        if not x.size:
-            return cls(0, float("nan"), float("nan"), float("nan"), 0)
-        return cls(int(x.size), float(np.percentile(x, 50)), float(np.percentile(x, 99)), float(np.max(x)),
-                   int(np.sum(x < 0)))
+        return cls(int(x.size), *latency_percentiles(x, unit_s=1.0), int(np.sum(x < 0)))
 
     def line(self, label: str) -> str:
         """``label: p50 ... ms, p99 ... ms, max ... ms (n samples)``."""

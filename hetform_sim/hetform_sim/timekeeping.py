@@ -195,11 +195,15 @@ def _json_float(value: float) -> float | None:
     return None if math.isnan(value) else value
 
 
-def latency_percentiles(latencies_ns: Sequence[int]) -> tuple[float, float, float]:
-    """(p50, p99, max) of latencies given in ns, in seconds; NaNs for no sample."""
-    if not latencies_ns:
+def latency_percentiles(latencies: Sequence[float] | np.ndarray, unit_s: float = 1e-9) -> tuple[float, float, float]:
+    """(p50, p99, max) of latencies, in seconds; NaNs for no sample.
+
+    :param latencies: the latencies in units of ``unit_s``: the ledger's ns by default.
+    :param unit_s: seconds per unit (1.0 for latencies already in seconds, as a bag's).
+    """
+    values = np.asarray(latencies, dtype=np.float64) * unit_s
+    if not values.size:
         return (float("nan"),) * 3
-    values = np.asarray(latencies_ns, dtype=np.float64) * 1e-9
     p50, p99 = np.percentile(values, [50.0, 99.0])
     return float(p50), float(p99), float(values.max())
 
