@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any, Mapping
 
-from .common import LEADER_ID, LINK_TIMEOUT_PERIODS, MODES, PHI_FLOOR, PHI_PERIODS
+from .common import LEADER_ID, LINK_TIMEOUT_PERIODS, MODES, default_phi
 from .controller import (
     CONTROLLER_OPTIONS, CONTROLLER_PRESETS, DEFAULT_PRESET, REFERENCE_ID, ControllerConfig, ControllerConfigError,
     controller_preset,
@@ -182,7 +182,7 @@ def build_setup(agent_id: int, values: Mapping[str, Any]) -> AgentSetup:
     try:
         config = ControllerConfig(
             neighbors=neighbors, lambda_=values["gains.lambda"], k1=values["gains.k1"], k2=values["gains.k2"],
-            c=values["gains.c"], phi=max(PHI_FLOOR, PHI_PERIODS * period) if phi is None else phi,
+            c=values["gains.c"], phi=default_phi(rate) if phi is None else phi,
             linear_law=values["linear_law"], omega_min=values["gains.omega_min"], control_period_s=period,
             link_timeout_s=LINK_TIMEOUT_PERIODS * period if timeout is None else timeout,
             actuator_min=_limit(values, "limits.actuator_min"), actuator_max=_limit(values, "limits.actuator_max"),

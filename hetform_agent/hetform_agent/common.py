@@ -22,10 +22,24 @@ Vec2 = tuple[float, float]
 
 LINK_TIMEOUT_PERIODS = 3.0
 """link_timeout_s defaults to this many control periods (docs/design.md#lost-links)."""
+COMMAND_TIMEOUT_PERIODS = 5.0
+"""command_timeout_s (the actuator watchdog, docs/faults.md) defaults to this many control periods:
+a few missed commands, then the watchdog."""
 PHI_PERIODS = 5.0
 PHI_FLOOR = 0.01
 """Default boundary layer phi = max(PHI_FLOOR, PHI_PERIODS * h): 0.05 at 100 Hz, 0.10 at 50 Hz,
 the paper's 0.01 at 1 kHz (docs/design.md#boundary-layer)."""
+
+
+def default_phi(control_rate_hz: float) -> float:
+    """Rate-aware default width phi of the tanh(./phi) layer replacing sign() in Eq. (21) and Remark 3.
+
+    The sampled layer is stable only for h*k/phi < 2 (docs/design.md#boundary-layer).
+
+    :param control_rate_hz: control rate 1/h [Hz].
+    :returns: phi = max(0.01, 5 h).
+    """
+    return max(PHI_FLOOR, PHI_PERIODS / control_rate_hz)
 
 EXIT_OK = 0
 EXIT_FAILED = 1

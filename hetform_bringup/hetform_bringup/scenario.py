@@ -21,12 +21,14 @@ from pathlib import Path
 
 import yaml
 
+from hetform_agent.common import default_phi
+
 from .scenario_model import (
-    Agent, Bounds, CURRENT_KEY, ControllerSpec, DEFAULT_AGENT_TIMEOUT_S, DEFAULT_COMMAND_TIMEOUT_PERIODS,
+    Agent, Bounds, CURRENT_KEY, ControllerSpec, DEFAULT_AGENT_TIMEOUT_S,
     DEFAULT_CONTROL_RATE_HZ, DEFAULT_GAINS, DEFAULT_MAX_SUBSTEP_S, DEFAULT_OMEGA_MAX_RAD_S, DISTURBANCE_KEYS,
     Disturbance, FAULT_TYPES, Fault, GAIN_KEYS, Gains, LOS_KEYS, Leader, Level, NOISE_KEYS, Neighbor,
     ON_COMMAND_TIMEOUT, OffsetSpec, PATH_TYPES, PathSpec, Pattern, Pose, Problem, Record, STOP_AGENT, Scenario,
-    ScenarioError, Simulation, Timing, VehicleSpec, default_phi,
+    ScenarioError, Simulation, Timing, VehicleSpec,
 )
 from .scenario_reader import describe_ids
 from .scenario_sections import SectionParser
@@ -125,7 +127,7 @@ def loads(text: str, source: str = "<scenario>", name: str = "scenario") -> Scen
 
 __all__ = [
     "Agent", "Bounds", "CURRENT_KEY", "ControllerSpec", "DEFAULT_AGENT_TIMEOUT_S",
-    "DEFAULT_COMMAND_TIMEOUT_PERIODS", "DEFAULT_CONTROL_RATE_HZ", "DEFAULT_GAINS",
+    "DEFAULT_CONTROL_RATE_HZ", "DEFAULT_GAINS",
     "DEFAULT_MAX_SUBSTEP_S", "DEFAULT_OMEGA_MAX_RAD_S", "DISTURBANCE_KEYS", "Disturbance",
     "FAULT_TYPES", "Fault", "GAIN_KEYS", "Gains", "LOS_KEYS", "Leader", "Level", "NOISE_KEYS",
     "Neighbor", "ON_COMMAND_TIMEOUT", "OffsetSpec", "PATH_TYPES", "PathSpec", "Pattern", "Pose",

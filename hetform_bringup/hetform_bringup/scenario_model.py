@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Iterable, Literal
 
 
-from hetform_agent.common import LEADER_ID, PHI_FLOOR, PHI_PERIODS, Vec2
+from hetform_agent.common import LEADER_ID, Vec2
 from hetform_agent.controller import (
     CONTROLLER_OPTIONS, DEFAULT_PRESET, ControllerConfig, controller_preset,
 )
@@ -27,14 +27,12 @@ Pose = tuple[float, float, float]
 DEFAULT_CONTROL_RATE_HZ = 100.0
 DEFAULT_MAX_SUBSTEP_S = 0.001
 DEFAULT_AGENT_TIMEOUT_S = 5.0
-DEFAULT_COMMAND_TIMEOUT_PERIODS = 5.0
-"""command_timeout_s (the actuator watchdog, docs/faults.md) defaults to this many control periods."""
 ON_COMMAND_TIMEOUT = ("zero", "hold")
 DEFAULT_OMEGA_MAX_RAD_S = 2.0
 """omega_M of Sec. 4 (|omega_i| <= omega_M) for the k1 condition when a scenario gives none."""
 DEFAULT_GAINS = {"lambda": ControllerConfig.lambda_, "k1": ControllerConfig.k1, "k2": ControllerConfig.k2,
                  "c": ControllerConfig.c, "omega_min": ControllerConfig.omega_min}
-"""Gains used where a scenario gives none; phi is rate-aware (see :func:`default_phi`)."""
+"""Gains used where a scenario gives none; phi is rate-aware (:func:`hetform_agent.common.default_phi`)."""
 GAIN_KEYS = ("lambda", "k1", "k2", "c", "phi", "omega_min")
 DISTURBANCE_KEYS = ("delta_x", "delta_y", "delta_omega")
 CURRENT_KEY = "current_mps2"
@@ -47,17 +45,6 @@ NOISE_KEYS = ("heading_rad", "velocity_mps", "yaw_rate_rad_s", "acceleration_mps
 STOP_AGENT = "stop_agent"
 FAULT_TYPES = ("link_break", "packet_loss", "delay", STOP_AGENT)
 PATH_TYPES = ("line", "sine", "circle", "expression", "waypoints")
-
-
-def default_phi(control_rate_hz: float) -> float:
-    """Rate-aware default width phi of the tanh(./phi) layer replacing sign() in Eq. (21) and Remark 3.
-
-    The sampled layer is stable only for h*k/phi < 2 (docs/design.md#boundary-layer).
-
-    :param control_rate_hz: control rate 1/h [Hz].
-    :returns: phi = max(0.01, 5 h).
-    """
-    return max(PHI_FLOOR, PHI_PERIODS / control_rate_hz)
 
 
 # ---------------------------------------------------------------------------------------------

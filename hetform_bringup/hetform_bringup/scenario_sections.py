@@ -11,7 +11,9 @@ import math
 from typing import Any, Callable, Mapping
 
 
-from hetform_agent.common import LEADER_ID, LINK_TIMEOUT_PERIODS, MODES, Vec2, is_number
+from hetform_agent.common import (
+    COMMAND_TIMEOUT_PERIODS, LEADER_ID, LINK_TIMEOUT_PERIODS, MODES, Vec2, default_phi, is_number,
+)
 from hetform_agent.controller import (
     CONTROLLER_OPTIONS, CONTROLLER_PRESETS, DEFAULT_PRESET, LINEAR_LAWS,
 )
@@ -24,11 +26,11 @@ from hetform_agent.vehicles import VEHICLE_KINDS, VehicleParameterError, make_ve
 from hetform_sim.world_config import NOISE_PRESETS, SensorNoise
 
 from .scenario_model import (
-    Agent, Bounds, CURRENT_KEY, ControllerSpec, DEFAULT_AGENT_TIMEOUT_S, DEFAULT_COMMAND_TIMEOUT_PERIODS,
+    Agent, Bounds, CURRENT_KEY, ControllerSpec, DEFAULT_AGENT_TIMEOUT_S,
     DEFAULT_CONTROL_RATE_HZ, DEFAULT_GAINS, DEFAULT_MAX_SUBSTEP_S, DEFAULT_OMEGA_MAX_RAD_S, DISTURBANCE_KEYS,
     Disturbance, FAULT_TYPES, Fault, GAIN_KEYS, Gains, Leader, NOISE_KEYS, Neighbor, ON_COMMAND_TIMEOUT,
     OffsetSpec, PATH_TYPES, PathSpec, Pattern, Pose, Record, STOP_AGENT, Scenario, Simulation, Timing,
-    VehicleSpec, default_phi,
+    VehicleSpec,
 )
 from .scenario_reader import Reader, describe_ids, is_id, item_at, key_at, shown
 
@@ -106,7 +108,7 @@ class SectionParser(Reader):
         agent_timeout = self.optional_number(m, "agent_timeout_s", "timing", DEFAULT_AGENT_TIMEOUT_S,
                                              positive=True)
         command_timeout = self.optional_number(m, "command_timeout_s", "timing",
-                                               DEFAULT_COMMAND_TIMEOUT_PERIODS / rate, positive=True)
+                                               COMMAND_TIMEOUT_PERIODS / rate, positive=True)
         on_timeout = self.string(m.get("on_command_timeout", "zero"), "timing.on_command_timeout",
                                  ON_COMMAND_TIMEOUT) or "zero"
         if duration is None:

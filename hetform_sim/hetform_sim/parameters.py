@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 from rcl_interfaces.msg import ParameterDescriptor
 
-from hetform_agent.common import LEADER_ID, MODES, is_number
+from hetform_agent.common import COMMAND_TIMEOUT_PERIODS, LEADER_ID, MODES, is_number
 from hetform_agent.expression import ExpressionError
 from hetform_agent.offsets import Offset
 from hetform_agent.paths import PathError, make_path
@@ -29,8 +29,6 @@ from .world_config import (COMMAND_TIMEOUT_ACTIONS, AgentConfig, EdgeConfig, Fau
 if TYPE_CHECKING:  # the ROS-free loop reads a plain mapping and must not load rclpy's node
     from rclpy.node import Node
 
-COMMAND_TIMEOUT_PERIODS = 5.0
-"""Default ``command_timeout_s`` in control periods: a few missed commands, then the watchdog."""
 VIRTUAL_KIND = "virtual"
 """``agent_0.vehicle.kind`` of a virtual leader (it has no plant)."""
 
