@@ -12,7 +12,6 @@ network time and in realtime it also holds the wait for the next control tick.
 """
 from __future__ import annotations
 
-import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,11 +19,13 @@ from typing import Mapping
 
 import numpy as np
 
+from hetform_agent.topics import cmd_topic, motion_topic
 from hetform_sim.timekeeping import latency_percentiles
 
 from .bag import BagReader, header_stamp_ns
+from .topic_patterns import I, topic_pattern
 
-_TOPIC = re.compile(r"^/agent_(\d+)/(motion|cmd)$")
+_TOPICS = {"motion": topic_pattern(motion_topic(I)), "cmd": topic_pattern(cmd_topic(I))}
 
 
 @dataclass(frozen=True)
@@ -69,14 +70,20 @@ def bag_latencies(bag: str | Path) -> dict[int, np.ndarray]:
     """
     firsts: dict[tuple[int, str], dict[int, int]] = {}
     with BagReader(bag) as reader:
-        topics = [t for t in reader.topics if _TOPIC.match(t)]
-        for m in reader.messages(topics):
-            match = _TOPIC.match(m.topic)
-            assert match is not None
-            firsts.setdefault((int(match.group(1)), match.group(2)), {}).setdefault(header_stamp_ns(m.data),
-                                                                                   m.publish_time_ns)
+        keys = {t: key for t in reader.topics if (key := _agent_topic(t)) is not None}
+        for m in reader.messages(list(keys)):
+            firsts.setdefault(keys[m.topic], {}).setdefault(header_stamp_ns(m.data), m.publish_time_ns)
     agents = sorted({i for i, kind in firsts if kind == "cmd" and (i, "motion") in firsts})
     return {i: pair_latencies(firsts[(i, "motion")], firsts[(i, "cmd")]) for i in agents}
+
+
+def _agent_topic(topic: str) -> tuple[int, str] | None:
+    """(agent id, ``motion`` or ``cmd``) of an agent's own motion or command topic, else None."""
+    for kind, pattern in _TOPICS.items():
+        match = pattern.match(topic)
+        if match is not None:
+            return int(match.group(1)), kind
+    return None
 
 
 def latency_lines(bag: str | Path) -> list[str]:

@@ -39,20 +39,25 @@ import yaml
 from rclpy.serialization import deserialize_message
 
 from hetform_agent.common import LEADER_ID, LINK_TIMEOUT_PERIODS, stamp_to_ns
-from hetform_agent.topics import AGENT_EVENTS_TOPIC, GROUND_TRUTH_TOPIC, RUN_STATS_TOPIC
+from hetform_agent.topics import (
+    AGENT_EVENTS_TOPIC, CLOCK_TOPIC, GNSS_TOPIC, GROUND_TRUTH_TOPIC, RUN_STATS_TOPIC, cmd_topic, motion_topic,
+    neighbor_motion_topic, relative_pose_topic, status_topic,
+)
 from hetform_bringup.bag import BagError, BagReader, header_stamp_ns, stamp_first
 from hetform_bringup.interfaces import msg_definition
 from hetform_bringup.recorder import ATTACHMENT_KEY, SCENARIO_ATTACHMENT, WALL_END_KEY, WALL_START_KEY
 from hetform_bringup.timeline import AgentEventRecord, mode_periods, timeline_lines
+from hetform_bringup.topic_patterns import I, J, topic_pattern
 from hetform_msgs.msg import AgentEvent, FormationStatus, GroundTruth, RunStats
 from hetform_sim.messages import run_timing_of
 from hetform_sim.timekeeping import RunTiming
 
 SETTLING_THRESHOLD_M = 0.1
 LINK_DEBOUNCE_STEPS = int(LINK_TIMEOUT_PERIODS)  # the default link_timeout: shorter drops are packet loss
-_STATUS = re.compile(r"^/agent_(\d+)/status$")
-_LINK = re.compile(r"^/agent_(\d+)/neighbors/agent_(\d+)/(relative_pose|motion)$")
-_PER_STEP = re.compile(r"^(/agent_\d+/(motion|cmd|status)|/agent_0/gnss|/clock)$")
+_STATUS = topic_pattern(status_topic(I))
+_RELATIVE_POSE = topic_pattern(relative_pose_topic(I, J))
+_LINK = topic_pattern(relative_pose_topic(I, J), neighbor_motion_topic(I, J))
+_PER_STEP = topic_pattern(motion_topic(I), cmd_topic(I), status_topic(I), GNSS_TOPIC, CLOCK_TOPIC)
 
 
 class ReportError(Exception):
@@ -192,8 +197,8 @@ def load_run(bag: str | Path) -> RunData:
     gt_ns = np.array([stamp_to_ns(g.header.stamp.sec, g.header.stamp.nanosec) for g in truths], dtype=np.int64)
     link_up: dict[tuple[int, int], np.ndarray] = {}
     for topic, values in stamps.items():
-        match = _LINK.match(topic)
-        if match is not None and match.group(3) == "relative_pose":
+        match = _RELATIVE_POSE.match(topic)
+        if match is not None:
             up = np.isin(gt_ns, np.array(values, dtype=np.int64))
             if len(up) > 1:
                 up[-1] = up[-2]  # the final state after the last step carries no link messages
