@@ -29,6 +29,8 @@ from __future__ import annotations
 import sys
 from typing import Sequence
 
+from hetform_agent.common import EXIT_FAILED, EXIT_OK
+
 from .bag_layout import (
     HETFORM_METADATA_RECORD, LIBRARY, METADATA_FILE, METADATA_VERSION, ROS_DISTRO, STORAGE_ID, BagError, BagMessage,
     TopicInfo, header_stamp_ns, stamp_first,
@@ -52,12 +54,12 @@ def bag_main(argv: Sequence[str] | None = None) -> int:
         result = recover(args.bag, args.out)
     except BagError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
     state = "complete" if result.complete else f"truncated ({result.stopped_by})"
     print(f"{args.bag}: {state}; {len(result.messages)} messages recovered into {result.output}")
     for topic, count in sorted(result.counts.items()):
         print(f"  {topic:<56} {count:>8}")
-    return 0
+    return EXIT_OK
 
 
 __all__ = [

@@ -13,6 +13,8 @@ from typing import Callable, Sequence
 
 import yaml
 
+from hetform_agent.common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK
+
 from . import __version__
 from .check import check_file
 from .generate import add_generate_arguments
@@ -68,7 +70,7 @@ def _list(args: argparse.Namespace) -> int:
         except (OSError, yaml.YAMLError, AttributeError):
             description = "(unreadable)"
         print(f"{name:<{width}}  {description}" if args.verbose else name)
-    return 0
+    return EXIT_OK
 
 
 def _add_list(commands: argparse._SubParsersAction) -> None:
@@ -113,8 +115,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"hetform {args.command}: {err}", file=sys.stderr)
     except KeyboardInterrupt:
         print(f"hetform {args.command}: interrupted", file=sys.stderr)
-        return 130
-    return 1
+        return EXIT_INTERRUPTED
+    return EXIT_FAILED
 
 
 if __name__ == "__main__":

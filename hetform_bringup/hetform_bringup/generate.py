@@ -17,6 +17,8 @@ from pathlib import Path
 
 import yaml
 
+from hetform_agent.common import EXIT_FAILED, EXIT_OK
+
 KINDS = ("vessel29", "vessel30", "robot31")
 """The followers' vehicles, assigned in turn by id."""
 MIN_RINGS = 3
@@ -124,10 +126,10 @@ def run_generate(args: argparse.Namespace) -> int:
         text = ring_formation(args.followers, duration_s=args.duration, rate_rad_s=args.rate)
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
     if args.out is None:
         sys.stdout.write(text)
     else:
         args.out.write_text(text, encoding="utf-8")
         print(f"wrote {args.out}")
-    return 0
+    return EXIT_OK

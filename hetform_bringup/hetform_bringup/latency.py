@@ -19,6 +19,7 @@ from typing import Mapping
 
 import numpy as np
 
+from hetform_agent.common import EXIT_FAILED, EXIT_OK
 from hetform_agent.topics import cmd_topic, motion_topic
 from hetform_sim.timekeeping import latency_percentiles
 
@@ -107,9 +108,9 @@ def main(argv: list[str] | None = None) -> int:
         lines = latency_lines(args.bag)
     except BagError as err:
         print(f"error: {err}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
     print("\n".join(lines) if lines else f"{args.bag}: no /agent_<i>/motion and /agent_<i>/cmd pairs recorded")
-    return 0
+    return EXIT_OK
 
 
 if __name__ == "__main__":

@@ -21,7 +21,7 @@ from typing import Sequence
 
 import numpy as np
 
-from hetform_agent.common import LEADER_ID
+from hetform_agent.common import EXIT_FAILED, EXIT_OK, LEADER_ID
 from hetform_bringup.bag import BagError
 from hetform_bringup.report import (SETTLING_THRESHOLD_M, LinkEvent, ReportError, RunData, check_times,
                                     error_norms, link_events, load_run, parse_times, rms_series, settling_time)
@@ -234,10 +234,10 @@ def run_plot(args: argparse.Namespace) -> int:
         paths = plot_run(load_run(args.bag), args.out or default_out_dir(args.bag), at)
     except (BagError, ReportError) as exc:
         print(f"hetform plot: error: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
     except OSError as exc:
         print(f"hetform plot: error: cannot write {exc.filename}: {exc.strerror}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
     for p in paths:
         print(p)
-    return 0
+    return EXIT_OK

@@ -30,7 +30,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from hetform_agent.common import ns_to_stamp
+from hetform_agent.common import EXIT_FAILED, EXIT_OK, ns_to_stamp
 from hetform_agent.topics import CLOCK_TOPIC, clock_qos
 from hetform_bringup.bag import BagError, BagReader, QosSpec
 from hetform_bringup.interfaces import InterfaceError, message_class
@@ -181,7 +181,7 @@ def run_replay(args: argparse.Namespace) -> int:
         reader = BagReader(args.bag)
     except BagError as exc:
         print(f"hetform replay: error: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
     stop = threading.Event()
     previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
@@ -192,7 +192,7 @@ def run_replay(args: argparse.Namespace) -> int:
                             clock=not args.no_clock)
         except (BagError, ReplayError) as exc:
             print(f"hetform replay: error: {exc}", file=sys.stderr)
-            return 1
+            return EXIT_FAILED
         if not player.wait_for_subscribers(args.wait, stop=stop) and not stop.is_set():
             print(f"no subscriber after {args.wait:g} s, replaying anyway", file=sys.stderr)
         span = (reader.end_ns - reader.start_ns) * 1e-9
@@ -201,7 +201,7 @@ def run_replay(args: argparse.Namespace) -> int:
         published = player.play(stop)
         print(f"{'stopped' if stop.is_set() else 'done'}: {published} messages published")
         node.destroy_node()
-        return 0
+        return EXIT_OK
     finally:
         reader.close()
         rclpy.try_shutdown()

@@ -38,7 +38,7 @@ import numpy as np
 import yaml
 from rclpy.serialization import deserialize_message
 
-from hetform_agent.common import LEADER_ID, LINK_TIMEOUT_PERIODS, stamp_to_ns
+from hetform_agent.common import EXIT_FAILED, EXIT_OK, LEADER_ID, LINK_TIMEOUT_PERIODS, stamp_to_ns
 from hetform_agent.topics import (
     AGENT_EVENTS_TOPIC, CLOCK_TOPIC, GNSS_TOPIC, GROUND_TRUTH_TOPIC, RUN_STATS_TOPIC, cmd_topic, motion_topic,
     neighbor_motion_topic, relative_pose_topic, status_topic,
@@ -496,6 +496,6 @@ def run_report(args: argparse.Namespace) -> int:
         report = make_report(load_run(args.bag), at, args.threshold)
     except (BagError, ReportError) as exc:
         print(f"hetform report: error: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
     print(json.dumps(report, indent=2) if args.json else format_report(report))
-    return 0
+    return EXIT_OK

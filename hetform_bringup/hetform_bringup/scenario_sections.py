@@ -15,7 +15,7 @@ from hetform_agent.common import (
     COMMAND_TIMEOUT_PERIODS, LEADER_ID, LINK_TIMEOUT_PERIODS, MODES, Vec2, default_phi, is_number,
 )
 from hetform_agent.controller import (
-    CONTROLLER_OPTIONS, CONTROLLER_PRESETS, DEFAULT_PRESET, LINEAR_LAWS,
+    CONTROLLER_OPTIONS, CONTROLLER_PRESETS, DEFAULT_PRESET, LINEAR_LAWS, ControllerConfig,
 )
 from hetform_agent.guidance import GUIDANCE_KINDS
 from hetform_agent.expression import ExpressionError, format_number
@@ -67,7 +67,8 @@ class SectionParser(Reader):
         gains = self.gains_defaults(top.get("gains", {}), timing)
         disturbance = self.disturbance(top.get("disturbance", {}), "disturbance",
                                        Disturbance("0", "0", "0"))
-        linear_law = self.string(top.get("linear_law", "remark3"), "linear_law", LINEAR_LAWS) or "remark3"
+        default_law = ControllerConfig.linear_law
+        linear_law = self.string(top.get("linear_law", default_law), "linear_law", LINEAR_LAWS) or default_law
         controller = self.controller_keys(top.get("controller", {}), "controller")
         noise = self.noise_keys(top.get("noise", {}), "noise")
         pattern = self.pattern(top["pattern"]) if "pattern" in top else None
