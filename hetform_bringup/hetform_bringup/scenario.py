@@ -24,11 +24,10 @@ import yaml
 from hetform_agent.common import default_phi
 
 from .scenario_model import (
-    Agent, Bounds, CURRENT_KEY, ControllerSpec, DEFAULT_AGENT_TIMEOUT_S,
-    DEFAULT_CONTROL_RATE_HZ, DEFAULT_GAINS, DEFAULT_MAX_SUBSTEP_S, DEFAULT_OMEGA_MAX_RAD_S, DISTURBANCE_KEYS,
-    Disturbance, FAULT_TYPES, Fault, GAIN_KEYS, Gains, LOS_KEYS, Leader, Level, NOISE_KEYS, Neighbor,
-    ON_COMMAND_TIMEOUT, OffsetSpec, PATH_TYPES, PathSpec, Pattern, Pose, Problem, Record, STOP_AGENT, Scenario,
-    ScenarioError, Simulation, Timing, VehicleSpec,
+    Agent, Bounds, CURRENT_KEY, ControllerSpec, DEFAULT_AGENT_TIMEOUT_S, DEFAULT_CONTROL_RATE_HZ, DEFAULT_GAINS,
+    DEFAULT_MAX_SUBSTEP_S, DEFAULT_OMEGA_MAX_RAD_S, DISTURBANCE_KEYS, Disturbance, FAULT_TYPES, Fault, GAIN_KEYS,
+    Gains, LOS_KEYS, Leader, Level, NOISE_KEYS, Neighbor, OffsetSpec, PATH_TYPES, PathSpec, Pattern, Pose, Problem,
+    Record, STOP_AGENT, Scenario, ScenarioError, Simulation, Timing, VehicleSpec,
 )
 from .scenario_reader import describe_ids
 from .scenario_sections import SectionParser
@@ -121,17 +120,11 @@ def loads(text: str, source: str = "<scenario>", name: str = "scenario") -> Scen
     return scenario
 
 
-# ---------------------------------------------------------------------------------------------
-# The parser: every method records problems and returns None (or a fallback) on bad input
-
-
 __all__ = [
-    "Agent", "Bounds", "CURRENT_KEY", "ControllerSpec", "DEFAULT_AGENT_TIMEOUT_S",
-    "DEFAULT_CONTROL_RATE_HZ", "DEFAULT_GAINS",
-    "DEFAULT_MAX_SUBSTEP_S", "DEFAULT_OMEGA_MAX_RAD_S", "DISTURBANCE_KEYS", "Disturbance",
-    "FAULT_TYPES", "Fault", "GAIN_KEYS", "Gains", "LOS_KEYS", "Leader", "Level", "NOISE_KEYS",
-    "Neighbor", "ON_COMMAND_TIMEOUT", "OffsetSpec", "PATH_TYPES", "PathSpec", "Pattern", "Pose",
-    "Problem", "Record", "SCENARIO_SUFFIXES", "STOP_AGENT", "Scenario", "ScenarioError", "Simulation",
-    "Timing", "VehicleSpec", "default_phi", "describe_ids", "load", "loads", "resolve",
-    "shipped_scenarios",
+    "Agent", "Bounds", "CURRENT_KEY", "ControllerSpec", "DEFAULT_AGENT_TIMEOUT_S", "DEFAULT_CONTROL_RATE_HZ",
+    "DEFAULT_GAINS", "DEFAULT_MAX_SUBSTEP_S", "DEFAULT_OMEGA_MAX_RAD_S", "DISTURBANCE_KEYS", "Disturbance",
+    "FAULT_TYPES", "Fault", "GAIN_KEYS", "Gains", "LOS_KEYS", "Leader", "Level", "NOISE_KEYS", "Neighbor",
+    "OffsetSpec", "PATH_TYPES", "PathSpec", "Pattern", "Pose", "Problem", "Record", "SCENARIO_SUFFIXES",
+    "STOP_AGENT", "Scenario", "ScenarioError", "Simulation", "Timing", "VehicleSpec", "default_phi", "describe_ids",
+    "load", "loads", "resolve", "shipped_scenarios",
 ]

@@ -27,7 +27,6 @@ Pose = tuple[float, float, float]
 DEFAULT_CONTROL_RATE_HZ = 100.0
 DEFAULT_MAX_SUBSTEP_S = 0.001
 DEFAULT_AGENT_TIMEOUT_S = 5.0
-ON_COMMAND_TIMEOUT = ("zero", "hold")
 DEFAULT_OMEGA_MAX_RAD_S = 2.0
 """omega_M of Sec. 4 (|omega_i| <= omega_M) for the k1 condition when a scenario gives none."""
 DEFAULT_GAINS = {"lambda": ControllerConfig.lambda_, "k1": ControllerConfig.k1, "k2": ControllerConfig.k2,

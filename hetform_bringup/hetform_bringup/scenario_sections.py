@@ -23,12 +23,12 @@ from hetform_agent.offsets import linear_offset_texts, rotating_offset_texts
 from hetform_agent.paths import PathError, WaypointPath, circle_path, line_path, sine_path
 from hetform_agent.switching import SWITCHING_KINDS
 from hetform_agent.vehicles import VEHICLE_KINDS, VehicleParameterError, make_vehicle
-from hetform_sim.world_config import NOISE_PRESETS, SensorNoise
+from hetform_sim.world_config import COMMAND_TIMEOUT_ACTIONS, NOISE_PRESETS, SensorNoise
 
 from .scenario_model import (
     Agent, Bounds, CURRENT_KEY, ControllerSpec, DEFAULT_AGENT_TIMEOUT_S,
     DEFAULT_CONTROL_RATE_HZ, DEFAULT_GAINS, DEFAULT_MAX_SUBSTEP_S, DEFAULT_OMEGA_MAX_RAD_S, DISTURBANCE_KEYS,
-    Disturbance, FAULT_TYPES, Fault, GAIN_KEYS, Gains, Leader, NOISE_KEYS, Neighbor, ON_COMMAND_TIMEOUT,
+    Disturbance, FAULT_TYPES, Fault, GAIN_KEYS, Gains, Leader, NOISE_KEYS, Neighbor,
     OffsetSpec, PATH_TYPES, PathSpec, Pattern, Pose, Record, STOP_AGENT, Scenario, Simulation, Timing,
     VehicleSpec,
 )
@@ -111,7 +111,7 @@ class SectionParser(Reader):
         command_timeout = self.optional_number(m, "command_timeout_s", "timing",
                                                COMMAND_TIMEOUT_PERIODS / rate, positive=True)
         on_timeout = self.string(m.get("on_command_timeout", "zero"), "timing.on_command_timeout",
-                                 ON_COMMAND_TIMEOUT) or "zero"
+                                 COMMAND_TIMEOUT_ACTIONS) or "zero"
         if duration is None:
             return None
         return Timing(duration, rate, mode, link_timeout, substep, agent_timeout,  # type: ignore[arg-type]
