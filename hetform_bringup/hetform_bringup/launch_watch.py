@@ -62,6 +62,11 @@ class Summary:
         return out
 
 
+def _stamp_s(stamp) -> float:
+    """A message stamp as seconds, as the summary and the timeline use it."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
 def checkpoint_times(duration_s: float) -> list[float]:
     """Checkpoints of the summary: 25, 30, 45, 60 s where the run reaches them, and its end."""
     times = [t for t in (5.0, 10.0, 25.0, 30.0, 45.0, 60.0) if t < duration_s - 1e-9]
@@ -99,7 +104,7 @@ class GroundTruthWatch:
         """Subscription callback."""
         errors = [(v.formation_error[0], v.formation_error[1]) for v in msg.vehicles[1:]]
         rms = float(np.sqrt(np.mean([ex * ex + ey * ey for ex, ey in errors]))) if errors else 0.0
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        t = _stamp_s(msg.header.stamp)
         self.report_progress(msg.header.stamp)
         now = time.monotonic()
         with self._lock:
@@ -114,12 +119,12 @@ class GroundTruthWatch:
     def on_agent_event(self, msg) -> None:
         """Subscription callback of /sim/agent_events."""
         with self._lock:
-            self._events.append(AgentEventRecord(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, int(msg.id),
+            self._events.append(AgentEventRecord(_stamp_s(msg.header.stamp), int(msg.id),
                                                  int(msg.event), msg.reason))
 
     def on_status(self, agent_id: int, msg) -> None:
         """Subscription callback of /agent_<i>/status: only the mode is kept (for the fault timeline)."""
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        t = _stamp_s(msg.header.stamp)
         with self._lock:
             stamps, modes = self._modes.setdefault(agent_id, ([], []))
             if not stamps or t > stamps[-1]:
