@@ -73,6 +73,8 @@ class Node:
 
 @dataclass(frozen=True)
 class Const(Node):
+    """A number, or the constant ``pi`` / ``e`` by name (printed by name)."""
+
     value: float
     name: str | None = field(default=None, compare=False)
     depends_on_t = False
@@ -95,6 +97,8 @@ class Const(Node):
 
 @dataclass(frozen=True)
 class T(Node):
+    """The variable t."""
+
     depends_on_t = True
 
     def text(self) -> str:
@@ -109,6 +113,8 @@ class T(Node):
 
 @dataclass(frozen=True)
 class Neg(Node):
+    """Unary minus."""
+
     operand: Node
     depends_on_t: bool = field(init=False, compare=False, repr=False)
 
@@ -133,6 +139,8 @@ class Neg(Node):
 
 @dataclass(frozen=True)
 class Bin(Node):
+    """A binary operation ``+ - * / **``."""
+
     op: str
     left: Node
     right: Node
@@ -198,6 +206,8 @@ class Bin(Node):
 
 @dataclass(frozen=True)
 class Call(Node):
+    """A call of a function of :data:`FUNCTIONS` (two arguments for min and max)."""
+
     name: str
     args: tuple[Node, ...]
     depends_on_t: bool = field(init=False, compare=False, repr=False)

@@ -41,6 +41,7 @@ def shown(value: object) -> str:
 
 
 def is_id(value: object) -> bool:
+    """True for an int that is not a bool (YAML gives both)."""
     return isinstance(value, int) and not isinstance(value, bool)
 
 
