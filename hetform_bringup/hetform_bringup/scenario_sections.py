@@ -220,56 +220,54 @@ class SectionParser(Reader):
 
     def controller_keys(self, value: object, where: str) -> dict[str, Any]:
         """The valid keys of a ``controller:`` section (merged over the enclosing one by the caller)."""
-        m = self.mapping(value, where, optional=("preset",) + CONTROLLER_OPTIONS)
-        if m is None:
-            return {}
-        given: dict[str, Any] = {}
-        for key, item in m.items():
-            at = key_at(where, key)
-            if key in ("preset", "switching"):
-                choice = self.string(item, at, tuple(CONTROLLER_PRESETS) if key == "preset" else SWITCHING_KINDS)
-                if choice is not None:
-                    given[key] = choice
+        readers: dict[str, Callable[[object, str], Any]] = {
+            "preset": lambda item, at: self.string(item, at, tuple(CONTROLLER_PRESETS))}
+        for key in CONTROLLER_OPTIONS:
+            if key == "switching":
+                readers[key] = lambda item, at: self.string(item, at, SWITCHING_KINDS)
             elif key in ("disturbance_estimate", "heading_corrector"):
-                if isinstance(item, bool):
-                    given[key] = item
-                else:
-                    self.error(at, f"must be true or false, got {shown(item)}")
+                readers[key] = self.flag
             elif key == "guidance":
-                choice = self.string(item, at, GUIDANCE_KINDS)
-                if choice is not None:
-                    given[key] = choice
+                readers[key] = lambda item, at: self.string(item, at, GUIDANCE_KINDS)
             elif key in _LOS_POSITIVE_KEYS:
-                number = self.number(item, at, positive=True)
-                if number is not None:
-                    given[key] = number
+                readers[key] = lambda item, at: self.number(item, at, positive=True)
             elif key == "implicit_periods":
-                number = self.number(item, at)
-                if number is not None and number < 1.0:
-                    self.error(at, f"must be at least 1 (1: deadbeat), got {format_number(number)}")
-                elif number is not None:
-                    given[key] = number
-            elif key in CONTROLLER_OPTIONS:
-                number = self.number(item, at, nonnegative=True)
-                if number is not None:
-                    given[key] = number
-        return given
+                readers[key] = self.implicit_periods
+            else:
+                readers[key] = lambda item, at: self.number(item, at, nonnegative=True)
+        return self.options(value, where, readers)
+
+    def flag(self, value: object, where: str) -> bool | None:
+        if isinstance(value, bool):
+            return value
+        self.error(where, f"must be true or false, got {shown(value)}")
+        return None
+
+    def implicit_periods(self, value: object, where: str) -> float | None:
+        number = self.number(value, where)
+        if number is not None and number < 1.0:
+            self.error(where, f"must be at least 1 (1: deadbeat), got {format_number(number)}")
+            return None
+        return number
 
     def noise_keys(self, value: object, where: str) -> dict[str, Any]:
         """The valid keys of a ``noise:`` section (merged over the enclosing one by the caller)."""
-        m = self.mapping(value, where, optional=("preset",) + NOISE_KEYS)
+        readers: dict[str, Callable[[object, str], Any]] = {
+            "preset": lambda item, at: self.string(item, at, tuple(NOISE_PRESETS))}
+        readers.update({key: lambda item, at: self.number(item, at, nonnegative=True) for key in NOISE_KEYS})
+        return self.options(value, where, readers)
+
+    def options(self, value: object, where: str, readers: Mapping[str, Callable[[object, str], Any]]) -> dict[str, Any]:
+        """A mapping of optional keys, each read by its reader; the keys read without a problem."""
+        m = self.mapping(value, where, optional=tuple(readers))
         if m is None:
             return {}
         given: dict[str, Any] = {}
         for key, item in m.items():
-            if key == "preset":
-                choice = self.string(item, key_at(where, key), tuple(NOISE_PRESETS))
-                if choice is not None:
-                    given[key] = choice
-            elif key in NOISE_KEYS:
-                number = self.number(item, key_at(where, key), nonnegative=True)
-                if number is not None:
-                    given[key] = number
+            if key in readers:
+                read = readers[key](item, key_at(where, key))
+                if read is not None:
+                    given[key] = read
         return given
 
     def pose(self, value: object, where: str) -> Pose | None:
