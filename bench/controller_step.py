@@ -18,10 +18,11 @@ from collections import defaultdict
 
 import numpy as np
 
-from hetform_agent.controller import CONTROLLER_PRESETS, FormationController, leader_sample
+from hetform_agent.controller import CONTROLLER_PRESETS, FormationController
 from hetform_agent.expression import Expression
 from hetform_bringup.launcher import apply_overrides
-from hetform_bringup.plain_loop import build, lockstep_samples, own_motion
+from hetform_agent.paths import REFERENCE_ID, reference_sample
+from hetform_bringup.plain_loop import build, lockstep_samples
 from hetform_bringup.scenario import load, resolve
 from hetform_sim.plant import integrate
 
@@ -46,10 +47,10 @@ def time_scenario(name: str, preset: str, duration_s: float) -> tuple[dict[str, 
         m = world.measure()
         commands = {}
         for i, controller in controllers.items():
-            own = own_motion(m.own[i])
+            own = m.own[i]
             samples = lockstep_samples(m, i)
             if setups[i].path is not None:
-                samples[0] = leader_sample(setups[i].path, m.t, own.heading, m.gnss)
+                samples[REFERENCE_ID] = reference_sample(setups[i].path, m.t, own.heading, m.gnss)
             start = clock()
             out = controller.step(own, samples)
             control[setups[i].vehicle.kind].append(clock() - start)

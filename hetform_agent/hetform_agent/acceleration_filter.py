@@ -20,12 +20,11 @@ the fast part of the neighbors' motion, which costs noise-free accuracy (bench/a
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import Mapping
 
 from .common import Vec2
-from .neighbors import NeighborSample, neighbor_world_motion
+from .motion import NeighborSample, with_world_motion, world_motion
 
 
 
@@ -58,7 +57,7 @@ class AccelerationLowPass:
         :param samples: the neighbors in use at this step, by id.
         :param h: time since the previous step [s]; h <= 0 holds the filters.
         :returns: the same samples with v_x, v_y, dv_x, dv_y replaced so that
-            :func:`~hetform_agent.neighbors.neighbor_world_motion` gives the filtered world
+            :func:`~hetform_agent.motion.world_motion` of their motion gives the filtered world
             velocity and acceleration (heading, omega, the pose and domega unchanged).
         """
         if self._tau_s == 0.0:
@@ -70,7 +69,7 @@ class AccelerationLowPass:
         state: dict[int, tuple[Vec2, Vec2, Vec2]] = {}
         out: dict[int, NeighborSample] = {}
         for j, sample in samples.items():
-            (v_x, v_y), (a_x, a_y) = neighbor_world_motion(sample)
+            (v_x, v_y), (a_x, a_y) = world_motion(sample.motion)
             last = self._state.get(j)
             if last is None:
                 jerk = (0.0, 0.0)
@@ -84,18 +83,6 @@ class AccelerationLowPass:
                 v_x, v_y = pv_x + gain * (v_x - pv_x), pv_y + gain * (v_y - pv_y)
                 a_x, a_y = na_x, na_y
             state[j] = ((v_x, v_y), (a_x, a_y), jerk)
-            out[j] = _with_world_motion(sample, (v_x, v_y), (a_x, a_y))
+            out[j] = NeighborSample(sample.id, sample.pose, with_world_motion(sample.motion, (v_x, v_y), (a_x, a_y)))
         self._state = state
         return out
-
-
-def _with_world_motion(sample: NeighborSample, velocity: Vec2, acceleration: Vec2) -> NeighborSample:
-    """The sample with body motion whose world velocity and acceleration are the given ones.
-
-    Inverts pdot = R(theta) v and pddot = R(theta) (dv_x - omega v_y, dv_y + omega v_x).
-    """
-    c, s = math.cos(sample.heading), math.sin(sample.heading)
-    v_x, v_y = c * velocity[0] + s * velocity[1], -s * velocity[0] + c * velocity[1]
-    a_x, a_y = c * acceleration[0] + s * acceleration[1], -s * acceleration[0] + c * acceleration[1]
-    return dataclasses.replace(sample, v_x=v_x, v_y=v_y, dv_x=a_x + sample.omega * v_y,
-                               dv_y=a_y - sample.omega * v_x)

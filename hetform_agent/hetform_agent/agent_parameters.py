@@ -13,12 +13,11 @@ from typing import Any, Mapping
 
 from .common import LEADER_ID, LINK_TIMEOUT_PERIODS, MODES, PHI_FLOOR, PHI_PERIODS
 from .controller import (
-    CONTROLLER_OPTIONS, CONTROLLER_PRESETS, DEFAULT_PRESET, REFERENCE_ID, ControllerConfig, ControllerConfigError,
-    controller_preset,
+    CONTROLLER_OPTIONS, CONTROLLER_PRESETS, DEFAULT_PRESET, ControllerConfig, ControllerConfigError, controller_preset,
 )
 from .expression import ExpressionError
 from .offsets import Offset
-from .paths import Path, PathError, make_path
+from .paths import REFERENCE_ID, Path, PathError, make_path
 from .vehicles import VEHICLE_KINDS, Vehicle, VehicleParameterError, make_vehicle
 
 ROLES = ("follower", "leader")

@@ -35,7 +35,7 @@ error, z and s are unknown there and reported as NaN; the feasible heading resta
 first step, when a neighbor returns.
 
 The leader runs the same controller with one neighbor, id 0, weight 1 and zero offset, whose
-sample :func:`leader_sample` builds from its reference path (docs/design.md#graph).
+sample :func:`hetform_agent.paths.reference_sample` builds from its reference path (docs/design.md#graph).
 """
 from __future__ import annotations
 
@@ -45,7 +45,6 @@ import numbers as numbers_abc
 from dataclasses import dataclass, fields
 from typing import Mapping, Protocol
 
-from . import paths
 from .common import Vec2
 from .error_transform import error_z, psi
 from .feasible_heading import OMEGABAR_MAX_RAD_S, VBAR_X_FLOOR_MPS, FeasibleHeading, HeadingState
@@ -55,14 +54,13 @@ from .feedback_transformation import tau1_surge, tau2_yaw
 from .filters import FilteredDerivative
 from .guidance import GUIDANCE_KINDS, GuidanceParameterError, LosGains, LosGuidance, acts_on, true_motion_state
 from .laws import sliding_variable, u1_remark3, u1_sliding, u2_angular
-from .neighbors import FusionTerm, LinkBook, NeighborSample, OwnMotion, fuse
+from .motion import Motion, NeighborSample
+from .neighbors import FusionTerm, LinkBook, fuse
 from .paths import wrap_angle
 from .rest import rest_inputs
 from .switching import SWITCHING_KINDS
 from .vehicles import Vehicle
 
-REFERENCE_ID = 0
-"""Neighbor id of the leader's virtual reference point."""
 LINEAR_LAWS = ("remark3", "paper")
 CONTROLLER_OPTIONS = ("switching", "disturbance_estimate", "estimate_lowpass_s", "heading_corrector",
                       "accel_lowpass_s", "implicit_periods", "guidance", "los_k_l", "los_c_max", "los_t_max",
@@ -301,7 +299,7 @@ class FormationController:
         """The feasible trajectory of the last step (None before the first or in HOLD)."""
         return self._heading.state if self._heading_live else None
 
-    def step(self, own: OwnMotion, samples: Mapping[int, NeighborSample]) -> ControlOutput:
+    def step(self, own: Motion, samples: Mapping[int, NeighborSample]) -> ControlOutput:
         """Compute the command for the sample time ``own.t``.
 
         :param own: the own motion at t_k.
@@ -309,7 +307,7 @@ class FormationController:
         :returns: the command and the status.
         :raises ControllerInputError: a non-finite own motion or a time before the last step.
         """
-        if not all(math.isfinite(getattr(own, f.name)) for f in fields(own)):
+        if not all(map(math.isfinite, own)):
             raise ControllerInputError(f"own motion at t = {own.t!r} is not finite")
         if self._t is not None and own.t < self._t:
             raise ControllerInputError(f"own motion went back in time: {own.t!r} < {self._t!r}")
@@ -392,7 +390,7 @@ class FormationController:
             estimates[1].applied(z3, 0.0, u2 + vehicle.a_omega * (out.tau2 - tau2))
         return out
 
-    def _ode_inputs(self, own: OwnMotion, pbar_dot: Vec2, pbar_ddot: Vec2, e_world: Vec2,
+    def _ode_inputs(self, own: Motion, pbar_dot: Vec2, pbar_ddot: Vec2, e_world: Vec2,
                     h: float) -> tuple[Vec2, Vec2]:
         """The inputs of ODE (7): pbar', pbar'' (guidance 'none') or the LOS corrected v_r, a_r.
 
@@ -451,24 +449,8 @@ def controller_preset(name: str) -> dict[str, object]:
             f"unknown controller preset {name!r} (known: {', '.join(CONTROLLER_PRESETS)})") from None
 
 
-def leader_sample(path: paths.Path, t: float, own_heading: float, gnss_xy: Vec2) -> NeighborSample:
-    """The leader's one neighbor, id 0: the virtual reference point of its path.
-
-    :param path: the leader's reference path.
-    :param t: sample time [s].
-    :param own_heading: the leader's own heading [rad].
-    :param gnss_xy: the leader's world position from GNSS [m].
-    :returns: :func:`paths.reference_sample` as a neighbor sample seen from the leader.
-    """
-    ref = paths.reference_sample(path, t, own_heading, gnss_xy)
-    m = ref.motion
-    return NeighborSample(REFERENCE_ID, t, ref.dx, ref.dy, ref.dtheta, m.heading, m.v_x, m.v_y, m.omega,
-                           m.dv_x, m.dv_y, m.domega)
-
-
 __all__ = [
     "CONTROLLER_OPTIONS", "CONTROLLER_PRESETS", "DEFAULT_PRESET", "ControlOutput", "ControllerConfig",
     "ControllerConfigError",
-    "ControllerInputError", "FormationController", "LINEAR_LAWS", "Mode", "NeighborSample", "OwnMotion",
-    "REFERENCE_ID", "controller_preset", "leader_sample",
+    "ControllerInputError", "FormationController", "LINEAR_LAWS", "Mode", "controller_preset",
 ]

@@ -12,13 +12,13 @@ from typing import Sequence
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
-from hetform_msgs.msg import BodyMotion, ControlInput, FormationStatus, RelativePose
+from hetform_msgs.msg import BodyMotion, ControlInput, FormationStatus
+from hetform_msgs.msg import RelativePose as RelativePoseMsg
 
 from .common import NS_PER_S, ns_to_stamp, stamp_to_ns
-from .controller import ControlOutput, NeighborSample, OwnMotion
+from .controller import ControlOutput
+from .motion import Motion, RelativePose
 
-Pose = tuple[float, float, float]
-"""(dx, dy, dtheta) of a RelativePose: the target in the observer's body frame [m, m, rad]."""
 
 def stamp_ns(stamp: Time) -> int:
     """A message stamp as integer nanoseconds.
@@ -44,8 +44,8 @@ def _all_finite(values: Sequence[float]) -> bool:
     return all(math.isfinite(v) for v in values)
 
 
-def body_motion(msg: BodyMotion) -> OwnMotion | None:
-    """A BodyMotion (own or a neighbor's broadcast) as core values, None if not finite.
+def body_motion(msg: BodyMotion) -> Motion | None:
+    """A BodyMotion (own or a neighbor's broadcast) as a core motion, None if not finite.
 
     :param msg: the message; its stamp becomes ``t`` [s].
     :returns: heading, body velocities and their derivatives, or None.
@@ -54,12 +54,12 @@ def body_motion(msg: BodyMotion) -> OwnMotion | None:
     values = (msg.heading, v.linear.x, v.linear.y, v.angular.z, a.linear.x, a.linear.y, a.angular.z)
     if not _all_finite(values):
         return None
-    return OwnMotion(seconds(stamp_ns(msg.header.stamp)), *values)
+    return Motion(seconds(stamp_ns(msg.header.stamp)), *values)
 
 
-def relative_pose(msg: RelativePose) -> Pose | None:
-    """A RelativePose as (dx, dy, dtheta), None if not finite."""
-    pose = (msg.dx, msg.dy, msg.dtheta)
+def relative_pose(msg: RelativePoseMsg) -> RelativePose | None:
+    """A RelativePose message as a core relative pose, None if not finite."""
+    pose = RelativePose(msg.dx, msg.dy, msg.dtheta)
     return pose if _all_finite(pose) else None
 
 
@@ -67,18 +67,6 @@ def gnss_xy(msg: PointStamped) -> tuple[float, float] | None:
     """The leader's GNSS world position (x, y) [m], None if not finite (z is ignored)."""
     xy = (msg.point.x, msg.point.y)
     return xy if _all_finite(xy) else None
-
-
-def neighbor_sample(j: int, pose: Pose, motion: OwnMotion) -> NeighborSample:
-    """Neighbor j's sample at the stamp its relative pose and broadcast motion share.
-
-    :param j: neighbor id.
-    :param pose: agent i's ranging of j (:func:`relative_pose`).
-    :param motion: j's broadcast motion as i heard it (:func:`body_motion`).
-    :returns: the core's sample, stamped ``motion.t``.
-    """
-    return NeighborSample(j, motion.t, pose[0], pose[1], pose[2], motion.heading, motion.v_x, motion.v_y,
-                           motion.omega, motion.dv_x, motion.dv_y, motion.domega)
 
 
 def control_input(agent_id: int, stamp: int, output: ControlOutput,

@@ -11,8 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Hashable, Iterable, Sequence
 
-from .controller import NeighborSample, OwnMotion
-from .conversions import Pose, neighbor_sample, seconds
+from .conversions import seconds
+from .motion import Motion, NeighborSample, RelativePose
 
 _MAX_PENDING = 64
 """Lockstep: stamps kept per buffer while waiting for a step to complete; older ones are forgotten."""
@@ -32,7 +32,7 @@ class StepInputs:
     """
 
     stamp: int
-    own: OwnMotion | None
+    own: Motion | None
     samples: dict[int, NeighborSample]
     gnss: tuple[float, tuple[float, float]] | None
 
@@ -86,9 +86,9 @@ class LockstepInbox(_Streams):
         """:param neighbor_ids: N_i. :param needs_gnss: the leader waits for its GNSS too."""
         super().__init__(neighbor_ids)
         self._needs_gnss = needs_gnss
-        self._own: dict[int, tuple[OwnMotion | None, dict[int, int]]] = {}
-        self._poses: dict[int, dict[int, Pose | None]] = {j: {} for j in self._ids}
-        self._motions: dict[int, dict[int, OwnMotion | None]] = {j: {} for j in self._ids}
+        self._own: dict[int, tuple[Motion | None, dict[int, int]]] = {}
+        self._poses: dict[int, dict[int, RelativePose | None]] = {j: {} for j in self._ids}
+        self._motions: dict[int, dict[int, Motion | None]] = {j: {} for j in self._ids}
         self._gnss: dict[int, tuple[float, float] | None] = {}
         self.last_step: int | None = None
         """Stamp of the last step released [ns]."""
@@ -100,7 +100,7 @@ class LockstepInbox(_Streams):
             return False
         return super()._admit(stream, stamp, value)
 
-    def add_own(self, stamp: int, motion: OwnMotion | None, links_up: Iterable[int],
+    def add_own(self, stamp: int, motion: Motion | None, links_up: Iterable[int],
                 links_stamps: Sequence[int] = ()) -> None:
         """The own motion stamped ``stamp`` [ns] (None: not finite) with its links_up.
 
@@ -111,12 +111,12 @@ class LockstepInbox(_Streams):
             stamps = [int(s) for s in links_stamps] if len(links_stamps) == len(up) else [stamp] * len(up)
             _put(self._own, stamp, (motion, {j: s for j, s in sorted(zip(up, stamps)) if j in self._ids}))
 
-    def add_pose(self, j: int, stamp: int, pose: Pose | None) -> None:
+    def add_pose(self, j: int, stamp: int, pose: RelativePose | None) -> None:
         """Neighbor j's relative pose stamped ``stamp`` [ns] (None: not finite)."""
         if self._admit(("pose", j), stamp, pose):
             _put(self._poses[j], stamp, pose)
 
-    def add_motion(self, j: int, stamp: int, motion: OwnMotion | None) -> None:
+    def add_motion(self, j: int, stamp: int, motion: Motion | None) -> None:
         """Neighbor j's broadcast motion stamped ``stamp`` [ns] (None: not finite)."""
         if self._admit(("motion", j), stamp, motion):
             _put(self._motions[j], stamp, motion)
@@ -144,7 +144,7 @@ class LockstepInbox(_Streams):
         for j, used in links_up.items():
             pose, motion = self._poses[j].pop(used), self._motions[j].pop(used)
             if pose is not None and motion is not None:
-                samples[j] = neighbor_sample(j, pose, motion)
+                samples[j] = NeighborSample(j, pose, motion)
         xy = self._gnss.get(stamp) if self._needs_gnss else None
         for j in self._ids:
             for buffer in (self._poses[j], self._motions[j]):
@@ -164,25 +164,25 @@ class LatestInbox(_Streams):
     def __init__(self, neighbor_ids: Iterable[int]) -> None:
         """:param neighbor_ids: N_i."""
         super().__init__(neighbor_ids)
-        self._own: tuple[int, OwnMotion] | None = None
+        self._own: tuple[int, Motion] | None = None
         self._halves: dict[int, dict[int, list[Any]]] = {j: {} for j in self._ids}
         self._fresh: dict[int, NeighborSample] = {}
         self._gnss: tuple[int, tuple[float, float]] | None = None
         self._gnss_used: int | None = None
         self._last_step: int | None = None
 
-    def add_own(self, stamp: int, motion: OwnMotion | None, links_up: Iterable[int] = (),
+    def add_own(self, stamp: int, motion: Motion | None, links_up: Iterable[int] = (),
                 links_stamps: Sequence[int] = ()) -> None:
         """The own motion stamped ``stamp`` [ns] (None: not finite); links_up and links_stamps are lockstep fields."""
         if self._admit("own", stamp, motion) and motion is not None:
             self._own = (stamp, motion)
 
-    def add_pose(self, j: int, stamp: int, pose: Pose | None) -> None:
+    def add_pose(self, j: int, stamp: int, pose: RelativePose | None) -> None:
         """Neighbor j's relative pose stamped ``stamp`` [ns] (None: not finite)."""
         if self._admit(("pose", j), stamp, pose):
             self._half(j, stamp, 0, pose)
 
-    def add_motion(self, j: int, stamp: int, motion: OwnMotion | None) -> None:
+    def add_motion(self, j: int, stamp: int, motion: Motion | None) -> None:
         """Neighbor j's broadcast motion stamped ``stamp`` [ns] (None: not finite)."""
         if self._admit(("motion", j), stamp, motion):
             self._half(j, stamp, 1, motion)
@@ -199,7 +199,7 @@ class LatestInbox(_Streams):
         for s in [s for s in halves if s <= stamp]:
             del halves[s]
         if pair[0] is not None and pair[1] is not None:
-            self._fresh[j] = neighbor_sample(j, pair[0], pair[1])
+            self._fresh[j] = NeighborSample(j, pair[0], pair[1])
 
     def add_gnss(self, stamp: int, xy: tuple[float, float] | None) -> None:
         """The leader's GNSS position stamped ``stamp`` [ns] (None: not finite)."""

@@ -13,60 +13,16 @@ renormalised over the neighbors in use, so they sum to 1 after a link is lost.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Iterable, Mapping, Sequence
 
 from .common import Vec2
+from .motion import Motion, NeighborSample, RelativePose, world_motion
 from .paths import wrap_angle
 
 
 _STAMP_TOLERANCE_S = 1e-9
 """Slack on the timeout comparison so a gap of exactly link_timeout_s survives float rounding."""
-
-
-@dataclass(frozen=True)
-class OwnMotion:
-    """Agent i's onboard motion sensing at time t (the BodyMotion message).
-
-    heading is theta_i in the world frame; v_x, v_y, omega are body velocities and dv_x, dv_y,
-    domega their time derivatives.
-    """
-
-    t: float
-    heading: float
-    v_x: float
-    v_y: float
-    omega: float
-    dv_x: float = 0.0
-    dv_y: float = 0.0
-    domega: float = 0.0
-
-
-@dataclass(frozen=True)
-class NeighborSample:
-    """What agent i knows of neighbor j at time t.
-
-    dx, dy, dtheta: j's pose relative to i, expressed in i's body frame (the RelativePose
-    message). heading .. domega: j's broadcast BodyMotion (world heading, body-frame velocities
-    of j and their time derivatives).
-    """
-
-    id: int
-    t: float
-    dx: float
-    dy: float
-    dtheta: float
-    heading: float
-    v_x: float
-    v_y: float
-    omega: float
-    dv_x: float = 0.0
-    dv_y: float = 0.0
-    domega: float = 0.0
-
-    def is_finite(self) -> bool:
-        """True when every numeric field is finite."""
-        return all(math.isfinite(getattr(self, f.name)) for f in fields(self) if f.name != "id")
 
 
 @dataclass(frozen=True)
@@ -107,22 +63,6 @@ class LinkTimeoutError(ValueError):
     """A link timeout that is negative or not finite."""
 
 
-def neighbor_world_motion(sample: NeighborSample) -> tuple[Vec2, Vec2]:
-    """World velocity and acceleration of neighbor j from its broadcast body motion.
-
-    pdot_j = R(theta_j) (v_x, v_y);  pddot_j = R(theta_j) (dv_x - omega v_y, dv_y + omega v_x),
-    the derivative of R(theta_j) v_j with theta_j' = omega_j.
-
-    :param sample: j's sample (its heading and body motion are used).
-    :returns: (pdot_j, pddot_j) in the world frame.
-    """
-    c, s = math.cos(sample.heading), math.sin(sample.heading)
-    a_x = sample.dv_x - sample.omega * sample.v_y
-    a_y = sample.dv_y + sample.omega * sample.v_x
-    return ((c * sample.v_x - s * sample.v_y, s * sample.v_x + c * sample.v_y),
-            (c * a_x - s * a_y, s * a_x + c * a_y))
-
-
 def fuse(own_heading: float, terms: Sequence[FusionTerm]) -> Fusion:
     """Desired position of Eq. (6) relative to agent i, and its world derivatives.
 
@@ -145,9 +85,10 @@ def fuse(own_heading: float, terms: Sequence[FusionTerm]) -> Fusion:
         w = term.weight / total
         weights.append(w)
         d_x, d_y = term.d
-        e_x -= w * (term.sample.dx + c * d_x + s * d_y)
-        e_y -= w * (term.sample.dy - s * d_x + c * d_y)
-        pdot, pddot = neighbor_world_motion(term.sample)
+        pose = term.sample.pose
+        e_x -= w * (pose.dx + c * d_x + s * d_y)
+        e_y -= w * (pose.dy - s * d_x + c * d_y)
+        pdot, pddot = world_motion(term.sample.motion)
         v_x += w * (pdot[0] + term.d_dot[0])
         v_y += w * (pdot[1] + term.d_dot[1])
         a_x += w * (pddot[0] + term.d_ddot[0])
@@ -156,7 +97,7 @@ def fuse(own_heading: float, terms: Sequence[FusionTerm]) -> Fusion:
                   tuple(term.sample.id for term in terms), tuple(weights))
 
 
-def extrapolate(sample: NeighborSample, own: OwnMotion) -> NeighborSample:
+def extrapolate(sample: NeighborSample, own: Motion) -> NeighborSample:
     """Advance a held sample of j to the time of agent i's motion, to first order in the gap.
 
     With gap = t_i - t_j, the world relative position grows by (pdot_j - pdot_i) gap and is
@@ -167,24 +108,25 @@ def extrapolate(sample: NeighborSample, own: OwnMotion) -> NeighborSample:
     :param own: agent i's motion at the time to extrapolate to.
     :returns: the sample as it would read at ``own.t``.
     """
-    gap = own.t - sample.t
+    motion = sample.motion
+    gap = own.t - motion.t
     if gap == 0.0:
         return sample
+    pose = sample.pose
     turn = -own.omega * gap
     ct, st = math.cos(turn), math.sin(turn)
-    pdot_j, _ = neighbor_world_motion(sample)
+    pdot_j, _ = world_motion(motion)
     c, s = math.cos(own.heading), math.sin(own.heading)
     # j's velocity in i's current body frame, minus i's own body velocity: relative velocity.
     rv_x = c * pdot_j[0] + s * pdot_j[1] - own.v_x
     rv_y = -s * pdot_j[0] + c * pdot_j[1] - own.v_y
     return NeighborSample(
-        id=sample.id, t=own.t,
-        dx=ct * sample.dx - st * sample.dy + rv_x * gap,
-        dy=st * sample.dx + ct * sample.dy + rv_y * gap,
-        dtheta=wrap_angle(sample.dtheta + (sample.omega - own.omega) * gap),
-        heading=sample.heading + sample.omega * gap,
-        v_x=sample.v_x, v_y=sample.v_y, omega=sample.omega,
-        dv_x=sample.dv_x, dv_y=sample.dv_y, domega=sample.domega)
+        sample.id,
+        RelativePose(ct * pose.dx - st * pose.dy + rv_x * gap,
+                     st * pose.dx + ct * pose.dy + rv_y * gap,
+                     wrap_angle(pose.dtheta + (motion.omega - own.omega) * gap)),
+        Motion(own.t, motion.heading + motion.omega * gap, motion.v_x, motion.v_y, motion.omega,
+               motion.dv_x, motion.dv_y, motion.domega))
 
 
 @dataclass(frozen=True)
@@ -240,7 +182,7 @@ class LinkBook:
         self._arrived.clear()
         self._in_use = None
 
-    def update(self, own: OwnMotion, samples: Mapping[int, NeighborSample]) -> LinkUpdate:
+    def update(self, own: Motion, samples: Mapping[int, NeighborSample]) -> LinkUpdate:
         """Take this step's samples and decide which neighbors are in use at ``own.t``.
 
         :param own: agent i's motion at the step time.

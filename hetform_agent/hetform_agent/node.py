@@ -42,10 +42,12 @@ from .agent_parameters import (
     CHECKED_PREFIXES, PARAMETERS, PATH_PARAMETERS, AgentConfigError, build_setup, declared_type,
 )
 from .common import EXIT_BAD_PARAMETERS, EXIT_OK, is_number
-from .controller import REFERENCE_ID, ControlOutput, FormationController, Mode, NeighborSample, leader_sample
+from .controller import ControlOutput, FormationController, Mode
 from .conversions import body_motion, control_input, formation_status, gnss_xy, relative_pose, stamp_ns
 from .executors import make_executor, spin_until_done
 from .inbox import LatestInbox, LockstepInbox, StepInputs
+from .motion import NeighborSample
+from .paths import REFERENCE_ID, reference_sample
 from .vehicles import VEHICLE_KINDS
 
 NODE_NAME = "controller"
@@ -237,7 +239,7 @@ class AgentNode(Node):
             self._carry = {}
             if self._path is not None and inputs.gnss is not None:
                 t_gnss, xy = inputs.gnss
-                samples[REFERENCE_ID] = leader_sample(self._path, t_gnss, own.heading, xy)
+                samples[REFERENCE_ID] = reference_sample(self._path, t_gnss, own.heading, xy)
             try:
                 output = self._controller.step(own, samples)
             except (ValueError, ArithmeticError) as err:

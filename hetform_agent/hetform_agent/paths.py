@@ -2,8 +2,8 @@
 
 The leader's motion (x_0, y_0) enters every follower through Eq. (6). A virtual leader moves
 exactly along a path and broadcasts :func:`reference_motion` as its BodyMotion; a vehicle
-leader runs the follower law with one virtual neighbor built by :func:`reference_sample`
-from its GNSS position (docs/design.md#graph). Paths give position, velocity, acceleration
+leader runs the follower law with one virtual neighbor, the sample :func:`reference_sample`
+builds from its GNSS position (docs/design.md#graph). Paths give position, velocity, acceleration
 and jerk analytically: the heading of the reference point is along its velocity, so its yaw
 rate needs the acceleration and its yaw acceleration needs the jerk.
 """
@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol, Sequence
 
 from hetform_agent.common import Vec2
+from hetform_agent.motion import Motion, NeighborSample, RelativePose
 from hetform_agent.expression import (
     Expression,
     ExpressionError,
@@ -23,6 +24,8 @@ from hetform_agent.expression import (
     shifted_text,
 )
 
+REFERENCE_ID = 0
+"""Neighbor id of the vehicle leader's virtual reference point (docs/design.md#graph)."""
 SPEED_FLOOR_MPS = 1e-3
 """Below this speed the heading of the reference point is taken from Path.rest_heading."""
 
@@ -283,27 +286,11 @@ def make_path(type: str, **kwargs: Any) -> Path:  # noqa: A002 - the ROS paramet
     return WaypointPath(tuple(zip(flat[0::2], flat[1::2])), speed)
 
 
-@dataclass(frozen=True)
-class ReferenceMotion:
-    """A point moving along a path with its heading along the velocity, as a BodyMotion.
+def reference_motion(path: Path, t: float, speed_floor: float = SPEED_FLOOR_MPS) -> Motion:
+    """Body motion of the reference point at t: the leader's heading and rates in Eq. (6).
 
-    Body-frame components: v_x is the speed, v_y = 0, omega the path's turn rate; dv_x, dv_y,
-    domega their time derivatives (docs/design.md#interfaces).
-    """
-
-    x: float
-    y: float
-    heading: float
-    v_x: float
-    v_y: float
-    omega: float
-    dv_x: float
-    dv_y: float
-    domega: float
-
-
-def reference_motion(path: Path, t: float, speed_floor: float = SPEED_FLOOR_MPS) -> ReferenceMotion:
-    """Body motion of the reference point at t: the leader's q_0 and its rates in Eq. (6).
+    The reference point moves along the path (its position is ``path.position(t)``) with its
+    heading along the velocity, so v_x is the speed, v_y = 0 and omega the path's turn rate.
 
     With p' = (xd, yd), p'' = (xdd, ydd), p''' = (xddd, yddd) and v = |p'|:
     heading = atan2(yd, xd), v_x = v, omega = (xd ydd - yd xdd)/v^2, dv_x = (p' . p'')/v,
@@ -316,22 +303,21 @@ def reference_motion(path: Path, t: float, speed_floor: float = SPEED_FLOOR_MPS)
     :param path: the reference path.
     :param t: time [s].
     :param speed_floor: [m/s].
-    :returns: the reference motion.
+    :returns: the reference motion, stamped t.
     """
-    x, y = path.position(t)
     xd, yd = path.velocity(t)
     xdd, ydd = path.acceleration(t)
     speed = math.hypot(xd, yd)
     if speed < speed_floor:
         heading = path.rest_heading(t)
         dv_x = xdd * math.cos(heading) + ydd * math.sin(heading)
-        return ReferenceMotion(x, y, heading, speed, 0.0, 0.0, dv_x, 0.0, 0.0)
+        return Motion(t, heading, speed, 0.0, 0.0, dv_x, 0.0, 0.0)
     xddd, yddd = path.jerk(t)
     speed2 = speed * speed
     along = xd * xdd + yd * ydd
     omega = (xd * ydd - yd * xdd) / speed2
     domega = (xd * yddd - yd * xddd) / speed2 - 2.0 * omega * along / speed2
-    return ReferenceMotion(x, y, math.atan2(yd, xd), speed, 0.0, omega, along / speed, 0.0, domega)
+    return Motion(t, math.atan2(yd, xd), speed, 0.0, omega, along / speed, 0.0, domega)
 
 
 def wrap_angle(angle: float) -> float:
@@ -340,37 +326,25 @@ def wrap_angle(angle: float) -> float:
     return math.pi if wrapped == -math.pi else wrapped
 
 
-@dataclass(frozen=True)
-class ReferenceSample:
-    """The vehicle leader's virtual reference neighbor (id 0) at time t.
-
-    dx, dy: p_ref - p_own in the own body frame [m]; dtheta = heading_ref - own heading,
-    wrapped to (-pi, pi] — the fields of a RelativePose; ``motion`` plays the neighbor's BodyMotion.
-    """
-
-    t: float
-    dx: float
-    dy: float
-    dtheta: float
-    motion: ReferenceMotion
-
-
 def reference_sample(path: Path, t: float, own_heading: float, own_xy: Sequence[float],
-                     speed_floor: float = SPEED_FLOOR_MPS) -> ReferenceSample:
-    """Relative pose of the reference point seen from the leader, plus its motion.
+                     speed_floor: float = SPEED_FLOOR_MPS) -> NeighborSample:
+    """The vehicle leader's one neighbor, :data:`REFERENCE_ID`: the reference point of its path at t.
 
-    dx, dy = R(own_heading)^T (p_ref - p_own), with p_own from GNSS and the heading from the
-    leader's own motion sensing (docs/design.md#graph).
+    Its pose relative to the leader, dx, dy = R(own_heading)^T (p_ref - p_own) and
+    dtheta = heading_ref - own_heading wrapped to (-pi, pi], with p_own from GNSS and the
+    heading from the leader's own motion sensing (docs/design.md#graph); its motion is
+    :func:`reference_motion`.
 
     :param path: the reference path.
     :param t: time [s].
     :param own_heading: leader heading theta_0 [rad].
     :param own_xy: leader world position (GNSS) [m].
     :param speed_floor: see :func:`reference_motion`.
-    :returns: the sample.
+    :returns: the sample, stamped t.
     """
+    x, y = path.position(t)
     motion = reference_motion(path, t, speed_floor)
-    ex, ey = motion.x - own_xy[0], motion.y - own_xy[1]
+    ex, ey = x - own_xy[0], y - own_xy[1]
     c, s = math.cos(own_heading), math.sin(own_heading)
-    return ReferenceSample(t, c * ex + s * ey, -s * ex + c * ey,
-                           wrap_angle(motion.heading - own_heading), motion)
+    return NeighborSample(REFERENCE_ID, RelativePose(c * ex + s * ey, -s * ex + c * ey,
+                                                     wrap_angle(motion.heading - own_heading)), motion)

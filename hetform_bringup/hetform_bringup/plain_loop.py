@@ -14,32 +14,22 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from hetform_agent.controller import FormationController, NeighborSample, OwnMotion, leader_sample
+from hetform_agent.controller import FormationController
 from hetform_agent.agent_parameters import AgentSetup, build_setup
 from hetform_agent.common import LEADER_ID
+from hetform_agent.motion import NeighborSample
+from hetform_agent.paths import REFERENCE_ID, reference_sample
 from hetform_sim.parameters import read_settings, read_world
-from hetform_sim.world import LinkSample, Measurement, MotionSample, World
+from hetform_sim.world import Measurement, World
 
 from .params import agent_parameters, simulator_parameters
 from .scenario import Scenario
 
 
-def own_motion(m: MotionSample) -> OwnMotion:
-    """An agent's BodyMotion as its controller takes it."""
-    return OwnMotion(m.t, m.heading, m.v_x, m.v_y, m.omega, m.dv_x, m.dv_y, m.domega)
-
-
-def neighbor_sample(link: LinkSample) -> NeighborSample:
-    """RelativePose + the neighbor's BodyMotion as one controller sample."""
-    m = link.motion
-    return NeighborSample(link.source, link.t, link.dx, link.dy, link.dtheta, m.heading, m.v_x, m.v_y,
-                           m.omega, m.dv_x, m.dv_y, m.domega)
-
-
 def lockstep_samples(measurement: Measurement, agent_id: int) -> dict[int, NeighborSample]:
     """The samples agent ``agent_id`` computes step k with: those in its ``links_up`` (a delayed one with its stamp)."""
     up = measurement.links_up.get(agent_id, ())
-    return {j: neighbor_sample(measurement.links[(j, agent_id)]) for j in up}
+    return {j: measurement.links[(j, agent_id)] for j in up}
 
 
 @dataclass
@@ -143,10 +133,10 @@ def run_scenario(scenario: Scenario, *, duration_s: float | None = None,
                 # A stopped process: its radio dies with it, the actuator watchdog takes its vehicle.
                 world.set_silent(i, True)
                 continue
-            own = own_motion(m.own[i])
+            own = m.own[i]
             samples = lockstep_samples(m, i)
             if setups[i].path is not None:
-                samples[0] = leader_sample(setups[i].path, m.t, own.heading, m.gnss)
+                samples[REFERENCE_ID] = reference_sample(setups[i].path, m.t, own.heading, m.gnss)
             output = controller.step(own, samples)
             modes[i][k] = output.mode
             commands[i] = output.actuators

@@ -15,10 +15,11 @@ from rosgraph_msgs.msg import Clock
 from hetform_msgs.msg import BodyMotion, ControlInput, GroundTruth, RelativePose, RunStats, VehicleState
 
 from hetform_agent.common import LEADER_ID, ns_to_stamp
+from hetform_agent.motion import Motion, NeighborSample
 
 from .markers import VehiclePose
 from .timekeeping import AgentTiming, RunTiming
-from .world import LinkSample, MotionSample, VehicleTruth
+from .world import VehicleTruth
 
 WORLD_FRAME = "world"
 
@@ -53,10 +54,10 @@ def motion_message(agent_id: int) -> BodyMotion:
     return msg
 
 
-def fill_motion(msg: BodyMotion, sample: MotionSample, stamp: Stamp) -> None:
+def fill_motion(msg: BodyMotion, sample: Motion, stamp: Stamp) -> None:
     """Own or neighbor motion: heading, body velocity and its time derivative (BodyMotion).
 
-    :param msg: a message from :func:`motion_message` for ``sample.id``.
+    :param msg: a message from :func:`motion_message` for the vehicle whose motion this is.
     :param sample: the world's motion sample.
     :param stamp: its sample time.
     """
@@ -74,7 +75,7 @@ def relative_pose_message(observer_id: int, target_id: int) -> RelativePose:
     return msg
 
 
-def fill_relative_pose(msg: RelativePose, link: LinkSample, stamp: Stamp) -> None:
+def fill_relative_pose(msg: RelativePose, link: NeighborSample, stamp: Stamp) -> None:
     """p_j - p_i in i's body frame and theta_j - theta_i (RelativePose) of one link sample.
 
     :param msg: a message from :func:`relative_pose_message` for this edge.
@@ -82,7 +83,7 @@ def fill_relative_pose(msg: RelativePose, link: LinkSample, stamp: Stamp) -> Non
     :param stamp: its sample time (older than now under a delay).
     """
     set_stamp(msg.header.stamp, stamp)
-    msg.dx, msg.dy, msg.dtheta = link.dx, link.dy, link.dtheta
+    msg.dx, msg.dy, msg.dtheta = link.pose
 
 
 def gnss_message() -> PointStamped:

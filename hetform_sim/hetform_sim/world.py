@@ -47,6 +47,7 @@ import numpy as np
 
 from hetform_agent.common import LEADER_ID
 from hetform_agent.expression import Expression, ExpressionError
+from hetform_agent.motion import Motion, NeighborSample, RelativePose
 from hetform_agent.paths import reference_motion, wrap_angle
 from hetform_agent.vehicles import State
 
@@ -74,50 +75,21 @@ class Divergence(WorldError):
 # Outputs
 
 
-class MotionSample(NamedTuple):
-    """One vehicle's motion at t (the BodyMotion message): world heading, body velocities and
-    their time derivatives."""
-
-    id: int
-    t: float
-    heading: float
-    v_x: float
-    v_y: float
-    omega: float
-    dv_x: float
-    dv_y: float
-    domega: float
-
-
-class LinkSample(NamedTuple):
-    """What edge source j -> target i delivers: j's pose in i's body frame and j's motion, both
-    taken at ``t`` (older than the delivery instant under a delay).
-
-    dx, dy = R(theta_i)^T (p_j - p_i) [m]; dtheta = theta_j - theta_i wrapped to (-pi, pi].
-    """
-
-    source: int
-    target: int
-    t: float
-    dx: float
-    dy: float
-    dtheta: float
-    motion: MotionSample
-
-
 class Measurement(NamedTuple):
     """Everything the world offers at the sample instant t.
 
     :param own: each agent's own motion, by id (agents with a plant only).
-    :param links: the link samples delivered at t, by edge (source, target).
+    :param links: the samples delivered at t, by edge (source, target): the source's pose in the
+        target's body frame and the source's motion, both taken at the sample's ``t`` (older
+        than the delivery instant under a delay).
     :param links_up: per agent with a plant, the sources whose sample was delivered at t (sorted;
         the ``links_up`` field of the agent's own motion; the sample's own stamp is in ``links``).
     :param gnss: a vehicle leader's world position, None for a virtual leader.
     """
 
     t: float
-    own: dict[int, MotionSample]
-    links: dict[tuple[int, int], LinkSample]
+    own: dict[int, Motion]
+    links: dict[tuple[int, int], NeighborSample]
     links_up: dict[int, tuple[int, ...]]
     gnss: tuple[float, float] | None
 
@@ -196,14 +168,23 @@ class _Plant:
         self.rng = (np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(config.id,)))
                     if config.noise.active else None)
 
-    def draw(self, links: int) -> tuple[list[float], list[float]]:
-        """One instant's noise: 7 own-motion values and 3 per incoming edge (dx, dy, dtheta)."""
+    def draw(self, links: int) -> tuple[tuple[float, ...], list[tuple[float, float, float]]]:
+        """One instant's noise: on the own motion (``SensorNoise.motion_std`` order) and on the
+        ranging of each incoming edge, by slot (dx, dy, dtheta)."""
         n = self.noise
         values = self.rng.standard_normal(7 + 3 * links).tolist()
-        motion = [sigma * v for sigma, v in zip(n.motion_std, values)]
-        ranging = [sigma * v for sigma, v in zip((n.relative_position_m, n.relative_position_m,
-                                                  n.relative_heading_rad) * links, values[7:])]
+        motion = tuple(sigma * v for sigma, v in zip(n.motion_std, values))
+        position, heading = n.relative_position_m, n.relative_heading_rad
+        ranging = [(position * values[k], position * values[k + 1], heading * values[k + 2])
+                   for k in range(7, 7 + 3 * links, 3)]
         return motion, ranging
+
+
+def _noisy_motion(motion: Motion, noise: Sequence[float]) -> Motion:
+    """The motion as the agent senses it: ``noise`` (``SensorNoise.motion_std`` order) on every field but t."""
+    heading, v_x, v_y, omega, dv_x, dv_y, domega = noise
+    return Motion(motion.t, motion.heading + heading, motion.v_x + v_x, motion.v_y + v_y, motion.omega + omega,
+                  motion.dv_x + dv_x, motion.dv_y + dv_y, motion.domega + domega)
 
 
 class _Link:
@@ -218,14 +199,14 @@ class _Link:
         self.delays = [(f, round(f.value / period)) for f in faults if f.kind == "delay"]
         self.rng = np.random.default_rng([seed, config.source, config.target]) if self.losses else None
         depth = max((steps for _, steps in self.delays), default=0)
-        self.history: deque[LinkSample] | None = deque(maxlen=depth + 1) if depth else None
+        self.history: deque[NeighborSample] | None = deque(maxlen=depth + 1) if depth else None
         self.last_delivered = -math.inf
 
     def broken(self, t: float) -> bool:
         """True while a break is active: the edge is out of force."""
         return any(f.active(t) for f in self.breaks)
 
-    def deliver(self, sample: LinkSample, t: float) -> LinkSample | None:
+    def deliver(self, sample: NeighborSample, t: float) -> NeighborSample | None:
         """The sample this edge delivers at t, given the one taken now; None if nothing arrives."""
         if self.history is not None:
             self.history.append(sample)
@@ -331,17 +312,17 @@ class World:
 
     # -- measurements ---------------------------------------------------------------------------
 
-    def _motion(self, agent_id: int, t: float) -> tuple[float, float, float, MotionSample]:
+    def _motion(self, agent_id: int, t: float) -> tuple[float, float, float, Motion]:
         """World position and motion of any agent (a virtual leader included) at t."""
         plant = self._plants.get(agent_id)
         if plant is None:
+            x, y = self._virtual_path.position(t)
             ref = reference_motion(self._virtual_path, t)
-            return ref.x, ref.y, ref.heading, MotionSample(agent_id, t, ref.heading, ref.v_x, ref.v_y, ref.omega,
-                                                           ref.dv_x, ref.dv_y, ref.domega)
+            return x, y, ref.heading, ref
         state = plant.state
         deriv = plant.vehicle.plant_derivative(state, plant.command, plant.disturbance(t))
-        return state[0], state[1], state[2], MotionSample(agent_id, t, state[2], state[3], state[4], state[5],
-                                                          deriv[3], deriv[4], deriv[5])
+        return state[0], state[1], state[2], Motion(t, state[2], state[3], state[4], state[5],
+                                                    deriv[3], deriv[4], deriv[5])
 
     def measure(self) -> Measurement:
         """What the world offers at the current instant (taken once per instant, then cached).
@@ -351,16 +332,16 @@ class World:
         if self._measurement is not None and self._measurement.t == self.t:
             return self._measurement
         t = self.t
-        poses: dict[int, tuple[float, float, float, MotionSample]] = {i: self._motion(i, t) for i in self._plants}
+        poses: dict[int, tuple[float, float, float, Motion]] = {i: self._motion(i, t) for i in self._plants}
         if self._virtual_path is not None:
             poses[LEADER_ID] = self._motion(LEADER_ID, t)
-        ranging: dict[int, list[float]] = {}
+        ranging: dict[int, list[tuple[float, float, float]]] = {}
         for i, plant in self._plants.items():
             if plant.rng is not None:
                 motion_noise, ranging[i] = plant.draw(len(self._incoming.get(i, ())))
                 x, y, theta, m = poses[i]
-                poses[i] = (x, y, theta, MotionSample(i, t, *(v + n for v, n in zip(m[2:], motion_noise))))
-        links: dict[tuple[int, int], LinkSample] = {}
+                poses[i] = (x, y, theta, _noisy_motion(m, motion_noise))
+        links: dict[tuple[int, int], NeighborSample] = {}
         links_up: dict[int, list[int]] = {i: [] for i in self._plants}
         silent = self._silent
         for link in self._links:
@@ -371,9 +352,9 @@ class World:
             dx, dy, dtheta = c * ex + s * ey, -s * ex + c * ey, theta_j - theta_i
             noise = ranging.get(link.target)
             if noise is not None:
-                slot = 3 * self._slot[(link.source, link.target)]
-                dx, dy, dtheta = dx + noise[slot], dy + noise[slot + 1], dtheta + noise[slot + 2]
-            taken = LinkSample(link.source, link.target, t, dx, dy, wrap_angle(dtheta), motion_j)
+                n_dx, n_dy, n_dtheta = noise[self._slot[(link.source, link.target)]]
+                dx, dy, dtheta = dx + n_dx, dy + n_dy, dtheta + n_dtheta
+            taken = NeighborSample(link.source, RelativePose(dx, dy, wrap_angle(dtheta)), motion_j)
             # The history and the loss draws advance whether or not the source is silent.
             delivered = link.deliver(taken, t)
             if delivered is not None and link.source not in silent:
@@ -499,10 +480,11 @@ class World:
         world: dict[int, tuple[float, float, float, float, float]] = {}
         truths: dict[int, list[Any]] = {}
         if self._virtual_path is not None:
+            x, y = self._virtual_path.position(t)
             ref = reference_motion(self._virtual_path, t)
             c, s = math.cos(ref.heading), math.sin(ref.heading)
-            world[LEADER_ID] = (ref.x, ref.y, ref.heading, c * ref.v_x - s * ref.v_y, s * ref.v_x + c * ref.v_y)
-            truths[LEADER_ID] = [LEADER_ID, "virtual", ref.x, ref.y, ref.heading, ref.v_x, ref.v_y, ref.omega, ()]
+            world[LEADER_ID] = (x, y, ref.heading, c * ref.v_x - s * ref.v_y, s * ref.v_x + c * ref.v_y)
+            truths[LEADER_ID] = [LEADER_ID, "virtual", x, y, ref.heading, ref.v_x, ref.v_y, ref.omega, ()]
         for plant in self._plants.values():
             x, y, theta, v_x, v_y, omega = plant.state
             c, s = math.cos(theta), math.sin(theta)

@@ -11,7 +11,6 @@ from dataclasses import dataclass, field
 from typing import Mapping
 
 from hetform_agent.controller import ControlOutput, FormationController
-from hetform_bringup.plain_loop import neighbor_sample, own_motion
 from hetform_sim.world import World
 
 PAPER_DISTURBANCE = ("0.25*sin(t) + 0.5*sin(20*t)", "0", "0.4*sin(t) + 0.5*sin(10*t)")
@@ -40,8 +39,8 @@ def run(world: World, controllers: Mapping[int, FormationController], duration_s
         measurement = world.measure()
         commands = {}
         for i, ctl in controllers.items():
-            samples = {j: neighbor_sample(link) for (j, target), link in measurement.links.items() if target == i}
-            out = ctl.step(own_motion(measurement.own[i]), samples)
+            samples = {j: link for (j, target), link in measurement.links.items() if target == i}
+            out = ctl.step(measurement.own[i], samples)
             trace.outputs[i].append(out)
             commands[i] = out.actuators
         for truth in world.ground_truth():

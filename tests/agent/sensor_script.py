@@ -8,41 +8,28 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
-from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 from geometry_msgs.msg import PointStamped
-from hetform_msgs.msg import BodyMotion, ControlInput, FormationStatus, RelativePose
+from hetform_msgs.msg import BodyMotion, ControlInput, FormationStatus
+from hetform_msgs.msg import RelativePose as RelativePoseMsg
 from rclpy.context import Context
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from hetform_agent import topics
 from hetform_agent.conversions import stamp_ns, time_msg
+from hetform_agent.motion import Motion, NeighborSample, RelativePose
 from hetform_bringup.testing import wait_for
 
-
-@dataclass(frozen=True)
-class Motion:
-    """A BodyMotion's numbers: heading [rad], body velocity and its derivative."""
-
-    heading: float = 0.0
-    v_x: float = 0.0
-    v_y: float = 0.0
-    omega: float = 0.0
-    dv_x: float = 0.0
-    dv_y: float = 0.0
-    domega: float = 0.0
+AT_REST = Motion(0.0, 0.0, 0.0, 0.0, 0.0)
+"""A vehicle at rest heading along world x (``AT_REST._replace(v_x=0.5)`` moves it). The script
+stamps what it publishes with the t it is given, so the t of a motion it publishes is not used."""
 
 
-@dataclass(frozen=True)
-class Link:
+def neighbor(j: int, dx: float, dy: float, dtheta: float = 0.0, motion: Motion = AT_REST) -> NeighborSample:
     """What neighbor j's edge delivers: its pose in the agent's body frame and its motion."""
-
-    dx: float
-    dy: float
-    dtheta: float = 0.0
-    motion: Motion = Motion()
+    return NeighborSample(j, RelativePose(dx, dy, dtheta), motion)
 
 
 def ns(t: float) -> int:
@@ -66,7 +53,7 @@ class SensorScript:
         self.agent_id = agent_id
         qos = topics.sensor_qos(mode)
         self._own = self.node.create_publisher(BodyMotion, topics.motion_topic(agent_id), qos)
-        self._poses = {j: self.node.create_publisher(RelativePose, topics.relative_pose_topic(agent_id, j), qos)
+        self._poses = {j: self.node.create_publisher(RelativePoseMsg, topics.relative_pose_topic(agent_id, j), qos)
                        for j in neighbors}
         self._motions = {j: self.node.create_publisher(BodyMotion, topics.neighbor_motion_topic(agent_id, j), qos)
                          for j in neighbors}
@@ -113,20 +100,22 @@ class SensorScript:
         msg.acceleration.linear.x, msg.acceleration.linear.y, msg.acceleration.angular.z = m.dv_x, m.dv_y, m.domega
         return msg
 
-    def own(self, t: float, motion: Motion = Motion(), links_up: Sequence[int] = ()) -> None:
+    def own(self, t: float, motion: Motion = AT_REST, links_up: Sequence[int] = ()) -> None:
         """Publish the agent's own motion stamped t."""
         msg = self._motion_msg(self.agent_id, t, motion)
         msg.links_up = [int(j) for j in links_up]
         self._own.publish(msg)
 
-    def link(self, j: int, t: float, link: Link, parts: str = "pose+motion") -> None:
-        """Publish neighbor j's relative pose and/or motion stamped t."""
+    def link(self, t: float, sample: NeighborSample, parts: str = "pose+motion") -> None:
+        """Publish neighbor ``sample.id``'s relative pose and/or motion stamped t."""
+        j = sample.id
         if "pose" in parts.split("+"):
-            pose = RelativePose(observer_id=self.agent_id, target_id=j, dx=link.dx, dy=link.dy, dtheta=link.dtheta)
+            dx, dy, dtheta = sample.pose
+            pose = RelativePoseMsg(observer_id=self.agent_id, target_id=j, dx=dx, dy=dy, dtheta=dtheta)
             pose.header.stamp = time_msg(ns(t))
             self._poses[j].publish(pose)
         if "motion" in parts.split("+"):
-            self._motions[j].publish(self._motion_msg(j, t, link.motion))
+            self._motions[j].publish(self._motion_msg(j, t, sample.motion))
 
     def gnss(self, t: float, x: float, y: float) -> None:
         """Publish the leader's GNSS position stamped t."""
@@ -136,14 +125,14 @@ class SensorScript:
         msg.point.x, msg.point.y = x, y
         self._gnss.publish(msg)
 
-    def step(self, t: float, links: dict[int, Link], motion: Motion = Motion(), own_first: bool = False,
+    def step(self, t: float, links: Sequence[NeighborSample], motion: Motion = AT_REST, own_first: bool = False,
              links_up: Sequence[int] | None = None) -> None:
         """One lockstep step: the links delivered at t, then (or first) the own motion listing them."""
-        listed = sorted(links) if links_up is None else links_up
+        listed = sorted(sample.id for sample in links) if links_up is None else links_up
         if own_first:
             self.own(t, motion, listed)
-        for j, link in links.items():
-            self.link(j, t, link)
+        for sample in links:
+            self.link(t, sample)
         if not own_first:
             self.own(t, motion, listed)
 

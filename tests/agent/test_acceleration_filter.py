@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from hetform_agent.acceleration_filter import AccelerationFilterError, AccelerationLowPass
-from hetform_agent.neighbors import NeighborSample, neighbor_world_motion
+from hetform_agent.motion import Motion, NeighborSample, RelativePose, world_motion
 
 
 def _sample(t: float, velocity: tuple[float, float], acceleration: tuple[float, float], heading: float = 0.7,
@@ -16,7 +16,8 @@ def _sample(t: float, velocity: tuple[float, float], acceleration: tuple[float, 
     c, s = math.cos(heading), math.sin(heading)
     v_x, v_y = c * velocity[0] + s * velocity[1], -s * velocity[0] + c * velocity[1]
     a_x, a_y = c * acceleration[0] + s * acceleration[1], -s * acceleration[0] + c * acceleration[1]
-    return NeighborSample(j, t, 1.5, -0.5, 0.2, heading, v_x, v_y, omega, a_x + omega * v_y, a_y - omega * v_x, 0.4)
+    return NeighborSample(j, RelativePose(1.5, -0.5, 0.2),
+                          Motion(t, heading, v_x, v_y, omega, a_x + omega * v_y, a_y - omega * v_x, 0.4))
 
 
 def test_zero_time_constant_passes_the_samples_through():
@@ -31,7 +32,7 @@ def test_uniform_acceleration_passes_unchanged():
         t = k * h
         v = (1.0 + a[0] * t, -0.5 + a[1] * t)
         (out,) = filt.filter({2: _sample(t, v, a, heading=0.1 * k)}, h).values()
-        velocity, acceleration = neighbor_world_motion(out)
+        velocity, acceleration = world_motion(out.motion)
         assert velocity == pytest.approx(v, abs=1e-12) and acceleration == pytest.approx(a, abs=1e-12)
 
 
@@ -47,7 +48,7 @@ def test_a_steadily_changing_acceleration_is_followed_without_lag():
         a = (a0[0] + jerk[0] * t, a0[1] + jerk[1] * t)
         v = (v0[0] + a0[0] * t + 0.5 * jerk[0] * t * t, v0[1] + a0[1] * t + 0.5 * jerk[1] * t * t)
         (out,) = filt.filter({2: _sample(t, v, a)}, h).values()
-        velocity, acceleration = neighbor_world_motion(out)
+        velocity, acceleration = world_motion(out.motion)
         errors.append((math.dist(acceleration, a), math.dist(velocity, v)))
     assert max(e for e, _ in errors[:20]) > 1e-3  # it started without the jerk ...
     assert errors[-1][0] < 1e-6 and errors[-1][1] < 1e-6  # ... and ends on the ramp exactly
@@ -62,7 +63,7 @@ def test_white_acceleration_noise_keeps_five_h_over_four_tau_of_its_variance():
     for k in range(8000):
         a = (sigma * rng.standard_normal(), sigma * rng.standard_normal())
         (sample,) = filt.filter({2: _sample(k * h, (1.0, 0.0), a)}, h).values()
-        out.append(neighbor_world_motion(sample)[1])
+        out.append(world_motion(sample.motion)[1])
     spread = np.std(np.array(out[100:]), axis=0)
     assert spread == pytest.approx([sigma * math.sqrt(5.0 * h / (4.0 * tau))] * 2, rel=0.15)
 
@@ -77,7 +78,7 @@ def test_white_velocity_noise_is_attenuated_by_the_blend():
     for k in range(8000):
         v = (1.0 + sigma * rng.standard_normal(), sigma * rng.standard_normal())
         (sample,) = filt.filter({2: _sample(k * h, v, (0.0, 0.0))}, h).values()
-        out.append(neighbor_world_motion(sample)[0])
+        out.append(world_motion(sample.motion)[0])
     spread = np.std(np.array(out[100:]), axis=0)
     assert spread == pytest.approx([sigma * math.sqrt(g / (2.0 - g))] * 2, rel=0.1)
 
@@ -87,9 +88,9 @@ def test_pose_heading_and_rates_are_untouched():
     filt.filter({2: _sample(0.0, (1.0, 0.0), (0.0, 0.0))}, 0.01)
     raw = _sample(0.01, (1.2, 0.1), (3.0, 1.0))
     (out,) = filt.filter({2: raw}, 0.01).values()
-    assert (out.id, out.t, out.dx, out.dy, out.dtheta, out.heading, out.omega, out.domega) == (
-        raw.id, raw.t, raw.dx, raw.dy, raw.dtheta, raw.heading, raw.omega, raw.domega)
-    assert (out.v_x, out.dv_x) != (raw.v_x, raw.dv_x)
+    assert (out.id, out.t, out.pose, out.motion.heading, out.motion.omega, out.motion.domega) == (
+        raw.id, raw.t, raw.pose, raw.motion.heading, raw.motion.omega, raw.motion.domega)
+    assert (out.motion.v_x, out.motion.dv_x) != (raw.motion.v_x, raw.motion.dv_x)
 
 
 def test_a_dropped_neighbor_is_forgotten_and_restarts_fresh():
@@ -99,7 +100,7 @@ def test_a_dropped_neighbor_is_forgotten_and_restarts_fresh():
     assert filt.filter({}, h) == {}
     back = _sample(3 * h, (0.5, 0.5), (5.0, 0.0))
     (out,) = filt.filter({2: back}, h).values()
-    for filtered, raw in zip(neighbor_world_motion(out), neighbor_world_motion(back)):
+    for filtered, raw in zip(world_motion(out.motion), world_motion(back.motion)):
         assert filtered == pytest.approx(raw, abs=1e-12)
 
 

@@ -17,22 +17,22 @@ import pytest
 import yaml
 from rclpy.node import Node
 
-from hetform_agent.controller import OwnMotion
 from hetform_agent.conversions import stamp_ns
 from hetform_agent.agent_parameters import AgentConfigError, build_setup
 from hetform_agent.inbox import LatestInbox, LockstepInbox
+from hetform_agent.motion import Motion
 from hetform_agent.node import AgentNode
 from hetform_agent.vehicles import PARAMETER_SETS
 from hetform_bringup.testing import wait_for
 from hetform_msgs.msg import FormationStatus
-from sensor_script import Link, Motion, SensorScript, finite, ns
+from sensor_script import AT_REST, SensorScript, finite, neighbor, ns
 
 NOMINAL, DEGRADED, HOLD = FormationStatus.NOMINAL, FormationStatus.DEGRADED, FormationStatus.HOLD
 EQ29 = PARAMETER_SETS["eq29"][1]
 # rel_j + d_6j: neighbor 1 -> (0, 0.5), neighbor 5 -> (0, 0.2); raw weights 2 : 3 = 0.4 : 0.6.
-LINK_1 = Link(-1.0, 0.5)
-LINK_5 = Link(-2.0, 1.2)
-BOTH = {1: LINK_1, 5: LINK_5}
+LINK_1 = neighbor(1, -1.0, 0.5)
+LINK_5 = neighbor(5, -2.0, 1.2)
+BOTH = (LINK_1, LINK_5)
 
 
 def follower_parameters(**changes) -> dict:
@@ -107,10 +107,10 @@ def test_link_loss_degrades_renormalises_and_takes_the_neighbor_back(ros_context
         script.answered(k * 0.01)
     # 5 is silent from t = 0.03: held while its last sample (t = 0.02) is at most 0.03 s old.
     for k in range(3, 6):
-        script.step(k * 0.01, {1: LINK_1})
+        script.step(k * 0.01, (LINK_1,))
         status = script.answered(k * 0.01)
         assert (status.mode, list(status.neighbors_used)) == (NOMINAL, [1, 5])
-    script.step(0.06, {1: LINK_1})
+    script.step(0.06, (LINK_1,))
     status = script.answered(0.06)
     assert (status.mode, list(status.neighbors_used)) == (DEGRADED, [1])
     assert approx(status.weights_used, [1.0])
@@ -124,11 +124,11 @@ def test_link_loss_degrades_renormalises_and_takes_the_neighbor_back(ros_context
 
 def test_all_links_lost_hold_with_a_safe_stop(ros_context, executor):
     _, script = start(ros_context, executor)
-    moving = Motion(v_x=0.5, omega=0.2)
+    moving = AT_REST._replace(v_x=0.5, omega=0.2)
     script.step(0.0, BOTH, moving)
     script.answered(0.0)
     for k in range(1, 5):
-        script.step(k * 0.01, {}, moving)
+        script.step(k * 0.01, (), moving)
         status = script.answered(k * 0.01)
     assert (status.mode, list(status.neighbors_used), list(status.weights_used)) == (HOLD, [], [])
     assert not finite(status.formation_error) and math.isnan(status.s)
@@ -138,7 +138,7 @@ def test_all_links_lost_hold_with_a_safe_stop(ros_context, executor):
     moment = EQ29["d33"] * 0.2 - 3.0 * EQ29["m33"] * math.tanh(0.2 / 0.05)
     assert approx(script.cmd(0.04).actuators, [force, moment])
     assert force < 0.0 and moment < 0.0
-    script.step(0.05, {1: LINK_1}, moving)
+    script.step(0.05, (LINK_1,), moving)
     status = script.answered(0.05)
     assert (status.mode, list(status.neighbors_used)) == (DEGRADED, [1])
 
@@ -147,17 +147,17 @@ def test_non_finite_and_stale_inputs_are_rejected_counted_and_unused(ros_context
     _, script = start(ros_context, executor)
     script.step(0.0, BOTH)
     script.answered(0.0)
-    script.step(0.01, {1: LINK_1, 5: Link(math.nan, 1.2)})
+    script.step(0.01, (LINK_1, neighbor(5, math.nan, 1.2)))
     status = script.answered(0.01)
     assert status.rejected_messages == 1
     assert list(status.neighbors_used) == [1, 5] and approx(status.formation_error, [0.0, -0.32, 0.0])
     assert finite(script.cmd(0.01).actuators)
-    script.step(0.02, BOTH, Motion(v_x=math.nan))
+    script.step(0.02, BOTH, AT_REST._replace(v_x=math.nan))
     status = script.answered(0.02)
     assert status.rejected_messages == 2
     assert list(script.cmd(0.02).actuators) == list(script.cmd(0.01).actuators)
     # An old pose of 1 (before this step's, on the same topic): out of order.
-    script.link(1, 0.0, Link(5.0, 5.0), parts="pose")
+    script.link(0.0, neighbor(1, 5.0, 5.0), parts="pose")
     script.step(0.03, BOTH)
     status = script.answered(0.03)
     assert status.rejected_messages == 3
@@ -166,13 +166,13 @@ def test_non_finite_and_stale_inputs_are_rejected_counted_and_unused(ros_context
 
 def test_a_resent_stamp_gets_the_cached_command_again(ros_context, executor):
     _, script = start(ros_context, executor)
-    script.step(0.0, BOTH, Motion(v_x=0.3))
+    script.step(0.0, BOTH, AT_REST._replace(v_x=0.3))
     script.answered(0.0)
-    script.step(0.0, BOTH, Motion(v_x=0.3))  # the simulator's re-send
+    script.step(0.0, BOTH, AT_REST._replace(v_x=0.3))  # the simulator's re-send
     assert wait_for(lambda: len(script.cmds[ns(0.0)]) == 2, 5)
     first, again = script.cmds[ns(0.0)]
     assert (again.tau1, again.tau2, list(again.actuators)) == (first.tau1, first.tau2, list(first.actuators))
-    script.step(0.01, BOTH, Motion(v_x=0.3))
+    script.step(0.01, BOTH, AT_REST._replace(v_x=0.3))
     status = script.answered(0.01)
     assert len(script.statuses[ns(0.0)]) == 1 and status.rejected_messages == 0
 
@@ -201,7 +201,7 @@ def test_realtime_mode_commands_on_each_own_motion(ros_context, executor):
     for k in range(400):
         t = k * 0.01
         # After 5 commands neighbor 5 goes silent.
-        script.step(t, BOTH if len(script.cmd_log) < 5 else {1: LINK_1})
+        script.step(t, BOTH if len(script.cmd_log) < 5 else (LINK_1,))
         sent.append(ns(t))
         if degraded():
             break
@@ -249,8 +249,8 @@ def test_defaults_follow_the_control_rate():
     assert build_setup(2, dict(values, control_rate_hz=1000.0)).config.phi == 0.01  # the paper's, Sec. 6
 
 
-def rest(t_ns: int) -> OwnMotion:
-    return OwnMotion(t_ns * 1e-9, 0.0, 0.0, 0.0, 0.0)
+def rest(t_ns: int) -> Motion:
+    return Motion(t_ns * 1e-9, 0.0, 0.0, 0.0, 0.0)
 
 
 def test_lockstep_inbox_rejects_a_delayed_pair_and_counts_an_unlisted_one():

@@ -12,11 +12,9 @@ from hetform_agent.controller import (
     ControllerInputError,
     FormationController,
     Mode,
-    NeighborSample,
-    OwnMotion,
-    leader_sample,
 )
 from hetform_agent.laws import u1_remark3, u1_sliding
+from hetform_agent.motion import Motion, NeighborSample, RelativePose
 from hetform_agent.offsets import Offset
 from hetform_agent.vehicles import make_vehicle
 
@@ -24,12 +22,12 @@ ZERO = Offset.constant(0.0, 0.0)
 
 
 def neighbor(j, t, dx, dy, heading=0.0, v_x=1.0, omega=0.0, dv_x=0.0, dv_y=0.0, own_heading=0.0):
-    return NeighborSample(j, t, dx, dy, math.remainder(heading - own_heading, math.tau), heading,
-                           v_x, 0.0, omega, dv_x, dv_y, 0.0)
+    return NeighborSample(j, RelativePose(dx, dy, math.remainder(heading - own_heading, math.tau)),
+                          Motion(t, heading, v_x, 0.0, omega, dv_x, dv_y, 0.0))
 
 
 def rest(t, heading=0.0):
-    return OwnMotion(t, heading, 0.0, 0.0, 0.0)
+    return Motion(t, heading, 0.0, 0.0, 0.0)
 
 
 def controller(kind="vessel_diagonal", params="eq29", neighbors=None, **options):
@@ -72,7 +70,7 @@ def test_formation_error_is_in_the_world_frame():
 
 def test_hold_without_neighbors_brings_the_vehicle_to_rest():
     ctl = controller(k1=3.0, k2=2.0, phi=0.05)
-    moving = OwnMotion(0.0, 0.2, 1.0, 0.1, 0.5)
+    moving = Motion(0.0, 0.2, 1.0, 0.1, 0.5)
     out = ctl.step(moving, {})
     assert out.mode == Mode.HOLD and out.neighbors_used == () and math.isnan(out.s)
     assert all(math.isnan(e) for e in out.formation_error + out.z)
@@ -113,11 +111,11 @@ def test_paper_law_switches_to_remark3_below_omega_min():
     sample = {1: neighbor(1, 0.0, 2.0, 0.5)}
     paper = controller(linear_law="paper", omega_min=0.1)
     remark3 = controller()
-    slow = OwnMotion(0.0, 0.0, 0.5, 0.0, 0.05)
+    slow = Motion(0.0, 0.0, 0.5, 0.0, 0.05)
     out = paper.step(slow, sample)
     assert out.mode == Mode.HYBRID
     assert out.tau1 == pytest.approx(remark3.step(slow, sample).tau1)
-    fast = OwnMotion(0.01, 0.0, 0.5, 0.0, 0.4)
+    fast = Motion(0.01, 0.0, 0.5, 0.0, 0.4)
     out = paper.step(fast, {1: neighbor(1, 0.01, 2.0, 0.5)})
     assert out.mode == Mode.NOMINAL
 
@@ -125,7 +123,7 @@ def test_paper_law_switches_to_remark3_below_omega_min():
 def test_paper_law_input_satisfies_the_reaching_condition():
     # With u1 from (25), tau1 differs from the Remark 3 one by exactly the difference of the u1's.
     paper, remark3 = controller(linear_law="paper", phi=0.05), controller(phi=0.05)
-    own = OwnMotion(0.0, 0.1, 0.8, 0.02, 0.6, domega=0.3)
+    own = Motion(0.0, 0.1, 0.8, 0.02, 0.6, domega=0.3)
     sample = {1: neighbor(1, 0.0, 2.0, 0.5)}
     a, b = paper.step(own, sample), remark3.step(own, sample)
     z1, z2, _ = a.z
@@ -159,7 +157,7 @@ def test_own_motion_must_be_finite_and_move_forward():
     with pytest.raises(ControllerInputError):
         ctl.step(rest(0.99), {})
     with pytest.raises(ControllerInputError):
-        ctl.step(OwnMotion(1.01, 0.0, math.nan, 0.0, 0.0), {})
+        ctl.step(Motion(1.01, 0.0, math.nan, 0.0, 0.0), {})
 
 
 def test_a_neighbor_returning_after_hold_restarts_the_heading():
@@ -177,22 +175,12 @@ def test_repeated_stamp_does_not_integrate():
     assert again.thetabar == first.thetabar and again.tau1 == pytest.approx(first.tau1)
 
 
-def test_leader_sample_is_the_reference_point_of_its_path():
-    path = paths.circle_path(5.0, 0.2)
-    sample = leader_sample(path, 1.0, 0.3, (4.0, 1.5))
-    ref = paths.reference_sample(path, 1.0, 0.3, (4.0, 1.5))
-    assert sample.id == 0 and sample.t == 1.0
-    assert (sample.dx, sample.dy, sample.dtheta) == (ref.dx, ref.dy, ref.dtheta)
-    assert (sample.heading, sample.v_x, sample.omega, sample.dv_x) == (
-        ref.motion.heading, ref.motion.v_x, ref.motion.omega, ref.motion.dv_x)
-
-
 def test_leader_on_its_path_has_no_formation_error():
     path = paths.circle_path(5.0, 0.2)
     motion = paths.reference_motion(path, 2.0)
     leader = FormationController(make_vehicle("vessel_diagonal", "eq29"),
                                  ControllerConfig({0: (1.0, ZERO)}))
-    own = OwnMotion(2.0, motion.heading, motion.v_x, 0.0, motion.omega)
-    out = leader.step(own, {0: leader_sample(path, 2.0, motion.heading, (motion.x, motion.y))})
+    own = Motion(2.0, motion.heading, motion.v_x, 0.0, motion.omega)
+    out = leader.step(own, {0: paths.reference_sample(path, 2.0, motion.heading, path.position(2.0))})
     assert out.formation_error[:2] == pytest.approx((0.0, 0.0), abs=1e-12)
     assert out.neighbors_used == (0,)

@@ -6,11 +6,11 @@ import math
 from geometry_msgs.msg import PointStamped
 from hetform_msgs.msg import BodyMotion, FormationStatus, RelativePose
 
-from hetform_agent.controller import ControlOutput, Mode, OwnMotion
+from hetform_agent.controller import ControlOutput, Mode
 from hetform_agent.conversions import (
-    body_motion, control_input, formation_status, gnss_xy, neighbor_sample, relative_pose, seconds, stamp_ns,
-    time_msg,
+    body_motion, control_input, formation_status, gnss_xy, relative_pose, seconds, stamp_ns, time_msg,
 )
+from hetform_agent.motion import Motion, NeighborSample
 
 
 def motion_msg(**fields) -> BodyMotion:
@@ -37,7 +37,7 @@ def test_stamps_round_trip_exactly():
 
 
 def test_body_motion_maps_every_field_and_rejects_non_finite():
-    assert body_motion(motion_msg()) == OwnMotion(1.23, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
+    assert body_motion(motion_msg()) == Motion(1.23, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
     assert body_motion(motion_msg(domega=math.inf)) is None
     assert body_motion(motion_msg(heading=math.nan)) is None
 
@@ -53,9 +53,10 @@ def test_relative_pose_and_gnss_reject_non_finite():
 
 
 def test_neighbor_sample_joins_pose_and_broadcast_motion():
-    sample = neighbor_sample(5, (1.0, -2.0, 0.5), body_motion(motion_msg()))
-    assert (sample.id, sample.t, sample.dx, sample.dy, sample.dtheta) == (5, 1.23, 1.0, -2.0, 0.5)
-    assert (sample.heading, sample.v_x, sample.v_y, sample.omega, sample.dv_x, sample.dv_y, sample.domega) == \
+    sample = NeighborSample(5, relative_pose(RelativePose(dx=1.0, dy=-2.0, dtheta=0.5)), body_motion(motion_msg()))
+    pose, motion = sample.pose, sample.motion
+    assert (sample.id, sample.t, pose.dx, pose.dy, pose.dtheta) == (5, 1.23, 1.0, -2.0, 0.5)
+    assert (motion.heading, motion.v_x, motion.v_y, motion.omega, motion.dv_x, motion.dv_y, motion.domega) == \
         (0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
 
 

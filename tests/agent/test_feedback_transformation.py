@@ -22,7 +22,8 @@ from hetform_agent.feasible_heading import (
     omegabar_rate_second_order,
 )
 from hetform_agent.feedback_transformation import tau1_surge, tau2_yaw
-from hetform_agent.neighbors import FusionTerm, NeighborSample, fuse
+from hetform_agent.motion import Motion, NeighborSample, RelativePose
+from hetform_agent.neighbors import FusionTerm, fuse
 from hetform_agent.offsets import Offset
 from hetform_agent.vehicles import make_vehicle
 
@@ -80,9 +81,9 @@ def _samples(t, x, y, theta):
         cj, sj = math.cos(heading), math.sin(heading)
         v_x, v_y = cj * vx + sj * vy, -sj * vx + cj * vy
         a_x, a_y = cj * ax + sj * ay, -sj * ax + cj * ay
-        sample = NeighborSample(j, t, c * (px - x) + s * (py - y), -s * (px - x) + c * (py - y),
-                                 heading - theta, heading, v_x, v_y, omega,
-                                 a_x + omega * v_y, a_y - omega * v_x, 0.0)
+        sample = NeighborSample(j, RelativePose(c * (px - x) + s * (py - y), -s * (px - x) + c * (py - y),
+                                                heading - theta),
+                                Motion(t, heading, v_x, v_y, omega, a_x + omega * v_y, a_y - omega * v_x, 0.0))
         terms.append(FusionTerm(weight, sample, *offset.evaluate(t)))
     return terms
 
@@ -157,8 +158,8 @@ def _initial_state(vehicle):
     pbar = [0.0, 0.0]
     for term in terms:
         w = term.weight / sum(t.weight for t in terms)
-        pbar[0] += w * (term.sample.dx + term.d[0])
-        pbar[1] += w * (term.sample.dy + term.d[1])
+        pbar[0] += w * (term.sample.pose.dx + term.d[0])
+        pbar[1] += w * (term.sample.pose.dy + term.d[1])
     omega0 = 0.1
     v_y0 = vehicle.nonholonomic_lever * omega0 if vehicle.nonholonomic_lever is not None else 0.05
     return (pbar[0] + 0.3, pbar[1] - 0.2, thetabar0 + 0.1, 1.0, v_y0, omega0, thetabar0, 0.0)

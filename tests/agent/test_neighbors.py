@@ -10,25 +10,23 @@ from hetform_agent.neighbors import (
     FusionTerm,
     LinkBook,
     LinkTimeoutError,
-    NeighborSample,
-    OwnMotion,
     extrapolate,
     fuse,
-    neighbor_world_motion,
 )
+from hetform_agent.motion import Motion, NeighborSample, RelativePose, world_motion
 
 HALF_PI = 0.5 * math.pi
 
 
 def sample(j, t, dx=1.0, dy=0.0, heading=0.0, v_x=0.0, v_y=0.0, omega=0.0, dv_x=0.0, dv_y=0.0):
-    return NeighborSample(j, t, dx, dy, heading, heading, v_x, v_y, omega, dv_x, dv_y, 0.0)
+    return NeighborSample(j, RelativePose(dx, dy, heading), Motion(t, heading, v_x, v_y, omega, dv_x, dv_y, 0.0))
 
 
 def test_world_motion_of_a_neighbor_by_hand():
     # heading 90 deg: body x is world +y. v = (2, 0.5) -> world (-0.5, 2);
     # body acceleration (dv_x - omega v_y, dv_y + omega v_x) = (0.1 - 0.2, -0.2 + 0.8) -> world (-0.6, -0.1).
     s = sample(2, 0.0, heading=HALF_PI, v_x=2.0, v_y=0.5, omega=0.4, dv_x=0.1, dv_y=-0.2)
-    pdot, pddot = neighbor_world_motion(s)
+    pdot, pddot = world_motion(s.motion)
     assert pdot == pytest.approx((-0.5, 2.0))
     assert pddot == pytest.approx((-0.6, -0.1))
 
@@ -64,24 +62,24 @@ def test_fusion_needs_a_neighbor():
 def test_extrapolation_advances_the_relative_position_with_the_relative_velocity():
     # Own at rest heading 0; j moves along world +x at 1 m/s: after 0.02 s dx grew by 0.02.
     held = sample(1, 1.00, dx=2.0, dy=1.0, heading=0.0, v_x=1.0, omega=0.3)
-    now = extrapolate(held, OwnMotion(1.02, 0.0, 0.0, 0.0, 0.0))
-    assert (now.t, now.dx, now.dy) == pytest.approx((1.02, 2.02, 1.0))
-    assert now.heading == pytest.approx(0.3 * 0.02)
+    now = extrapolate(held, Motion(1.02, 0.0, 0.0, 0.0, 0.0))
+    assert (now.t, now.pose.dx, now.pose.dy) == pytest.approx((1.02, 2.02, 1.0))
+    assert now.motion.heading == pytest.approx(0.3 * 0.02)
     # Own turning at 1 rad/s in place: over 0.1 s its body frame turned by 0.1 rad, so a still
     # neighbor appears rotated by -0.1 rad.
     still = sample(1, 1.0, dx=2.0, dy=0.0)
-    now = extrapolate(still, OwnMotion(1.1, 0.1, 0.0, 0.0, 1.0))
-    assert (now.dx, now.dy) == pytest.approx((2.0 * math.cos(0.1), -2.0 * math.sin(0.1)))
-    assert now.dtheta == pytest.approx(-0.1)
+    now = extrapolate(still, Motion(1.1, 0.1, 0.0, 0.0, 1.0))
+    assert (now.pose.dx, now.pose.dy) == pytest.approx((2.0 * math.cos(0.1), -2.0 * math.sin(0.1)))
+    assert now.pose.dtheta == pytest.approx(-0.1)
 
 
 def test_a_fresh_sample_is_used_as_it_is():
     s = sample(1, 0.5, dx=2.0)
-    assert extrapolate(s, OwnMotion(0.5, 1.0, 3.0, 0.0, 2.0)) is s
+    assert extrapolate(s, Motion(0.5, 1.0, 3.0, 0.0, 2.0)) is s
 
 
 def own(t):
-    return OwnMotion(t, 0.0, 0.0, 0.0, 0.0)
+    return Motion(t, 0.0, 0.0, 0.0, 0.0)
 
 
 def test_stale_out_of_order_nan_and_unknown_samples_are_rejected_and_counted():
@@ -108,7 +106,7 @@ def test_a_silent_neighbor_is_held_then_dropped_then_taken_back():
         t = 0.01 * k
         step = book.update(own(t), {2: sample(2, t)})
         assert set(step.samples) == {1, 2} and step.held == (1,) and not step.changed
-        assert step.samples[1].dx == pytest.approx(1.0 + t)
+        assert step.samples[1].pose.dx == pytest.approx(1.0 + t)
     step = book.update(own(0.04), {2: sample(2, 0.04)})
     assert set(step.samples) == {2} and step.changed
     step = book.update(own(0.05), {2: sample(2, 0.05)})

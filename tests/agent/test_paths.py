@@ -7,6 +7,7 @@ import pytest
 
 from hetform_agent.expression import Expression
 from hetform_agent.paths import (
+    REFERENCE_ID,
     ExpressionPath,
     PathError,
     WaypointPath,
@@ -152,11 +153,12 @@ def test_reference_motion_on_a_circle():
 
 
 def test_reference_motion_on_a_line():
-    motion = reference_motion(line_path(1.5, heading=2.0, start=(1.0, 1.0)), 2.0)
+    path = line_path(1.5, heading=2.0, start=(1.0, 1.0))
+    motion = reference_motion(path, 2.0)
     assert (motion.omega, motion.domega, motion.dv_x) == (0.0, 0.0, 0.0)
     assert motion.v_x == pytest.approx(1.5)
     assert motion.heading == pytest.approx(2.0)
-    assert (motion.x, motion.y) == _approx((1.0 + 3.0 * math.cos(2.0), 1.0 + 3.0 * math.sin(2.0)))
+    assert path.position(2.0) == _approx((1.0 + 3.0 * math.cos(2.0), 1.0 + 3.0 * math.sin(2.0)))
 
 
 def test_reference_motion_rates_match_finite_differences_on_the_sine():
@@ -192,13 +194,22 @@ def test_reference_sample_geometry_by_hand():
     path = circle_path(2.0, 0.5)
     sample = reference_sample(path, 0.0, own_heading=math.pi / 2, own_xy=(1.0, 0.0))
     # p_ref - p_own = (1, 0) in the world; seen facing +y it is on the right: body (0, -1).
-    assert (sample.dx, sample.dy) == _approx((0.0, -1.0))
-    assert sample.dtheta == pytest.approx(0.0, abs=1e-15)
+    assert (sample.pose.dx, sample.pose.dy) == _approx((0.0, -1.0))
+    assert sample.pose.dtheta == pytest.approx(0.0, abs=1e-15)
     assert sample.motion == reference_motion(path, 0.0)
     sample = reference_sample(path, 0.0, own_heading=-3.0, own_xy=(2.0, -1.0))
     # World (0, 1) seen from heading -3: R(-3)^T (0, 1) = (sin(-3), cos(-3)).
-    assert (sample.dx, sample.dy) == _approx((math.sin(-3.0), math.cos(-3.0)))
-    assert sample.dtheta == pytest.approx(math.pi / 2 + 3.0 - 2 * math.pi)
+    assert (sample.pose.dx, sample.pose.dy) == _approx((math.sin(-3.0), math.cos(-3.0)))
+    assert sample.pose.dtheta == pytest.approx(math.pi / 2 + 3.0 - 2 * math.pi)
+
+
+def test_reference_sample_is_the_leader_s_neighbor_0_stamped_t():
+    path = circle_path(5.0, 0.2)
+    sample = reference_sample(path, 1.0, 0.3, (4.0, 1.5))
+    ref = reference_motion(path, 1.0)
+    assert sample.id == REFERENCE_ID == 0 and sample.t == 1.0
+    assert (sample.motion.heading, sample.motion.v_x, sample.motion.omega, sample.motion.dv_x) == (
+        ref.heading, ref.v_x, ref.omega, ref.dv_x)
 
 
 def test_wrap_angle_range():

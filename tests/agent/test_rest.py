@@ -5,7 +5,8 @@ import math
 
 import pytest
 
-from hetform_agent.controller import ControllerConfig, FormationController, Mode, OwnMotion
+from hetform_agent.controller import ControllerConfig, FormationController, Mode
+from hetform_agent.motion import Motion
 from hetform_agent.offsets import Offset
 from hetform_agent.rest import rest_inputs
 from hetform_agent.vehicles import make_vehicle
@@ -58,7 +59,7 @@ def test_the_controller_uses_the_rest_manoeuvre_when_no_neighbor_is_left():
     vehicle = make_vehicle("vessel_diagonal", "eq29")
     config = ControllerConfig({1: (1.0, Offset.constant(0.0, 0.0))}, k1=3.0, k2=3.0, phi=0.05,
                               actuator_min=(-1.0, -0.2), actuator_max=(1.0, 0.2))
-    own = OwnMotion(0.0, 0.3, 0.6, 0.1, -0.4)
+    own = Motion(0.0, 0.3, 0.6, 0.1, -0.4)
     out = FormationController(vehicle, config).step(own, {})
     tau1, tau2 = rest_inputs(vehicle, own.v_x, own.v_y, own.omega, own.heading, 3.0, 3.0, 0.05)
     u = vehicle.to_physical(tau1, tau2)

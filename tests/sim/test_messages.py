@@ -44,7 +44,7 @@ def test_motion_and_relative_pose_carry_the_world_samples_in_body_frames():
     pose = relative_pose_message(1, 0)
     fill_relative_pose(pose, link, stamp)
     assert (pose.observer_id, pose.target_id, pose.header.frame_id) == (1, 0, "agent_1/base_link")
-    assert (pose.dx, pose.dy, pose.dtheta) == (link.dx, link.dy, link.dtheta)
+    assert (pose.dx, pose.dy, pose.dtheta) == (link.pose.dx, link.pose.dy, link.pose.dtheta)
 
 
 def test_ground_truth_lists_every_vehicle_leader_first_with_its_error():

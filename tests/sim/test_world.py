@@ -65,11 +65,11 @@ def test_relative_pose_and_motion_by_hand():
     world = World(WorldConfig(agents, (EdgeConfig(0, 1, 1.0, ZERO),)))
     sample = world.measure().links[(0, 1)]
     # p_0 - p_1 = (0, 3) seen from a body frame turned by pi/2: straight ahead.
-    assert (sample.source, sample.target, sample.t) == (0, 1, 0.0)
-    assert sample.dx == pytest.approx(3.0) and sample.dy == pytest.approx(0.0, abs=1e-15)
-    assert sample.dtheta == pytest.approx(-3.0 - math.pi / 2 + 2 * math.pi)
+    assert (sample.id, sample.t) == (0, 0.0)
+    assert sample.pose.dx == pytest.approx(3.0) and sample.pose.dy == pytest.approx(0.0, abs=1e-15)
+    assert sample.pose.dtheta == pytest.approx(-3.0 - math.pi / 2 + 2 * math.pi)
     motion = sample.motion
-    assert (motion.id, motion.heading, motion.v_x, motion.v_y, motion.omega) == (0, -3.0, 0.0, 0.0, 0.0)
+    assert (motion.heading, motion.v_x, motion.v_y, motion.omega) == (-3.0, 0.0, 0.0, 0.0)
     # At rest with no command only the disturbance accelerates: dv = delta.
     assert (motion.dv_x, motion.dv_y, motion.domega) == pytest.approx((0.3, 0.0, -0.2))
     assert world.measure().own[0] == motion and world.measure().gnss == (1.0, 5.0)
@@ -82,7 +82,7 @@ def test_relative_pose_after_motion_matches_the_states():
     m = world.measure()
     x1, y1, th1, *_ = world.state(1)
     x2, y2, th2, *_ = world.state(2)
-    s = m.links[(1, 2)]
+    s = m.links[(1, 2)].pose
     assert s.dx * math.cos(th2) - s.dy * math.sin(th2) == pytest.approx(x1 - x2)
     assert s.dx * math.sin(th2) + s.dy * math.cos(th2) == pytest.approx(y1 - y2)
     assert -math.pi < s.dtheta <= math.pi and math.cos(s.dtheta) == pytest.approx(math.cos(th1 - th2))
@@ -225,8 +225,8 @@ def test_virtual_leader_is_exactly_on_its_path():
         leader = world.ground_truth()[0]
         ref = reference_motion(path, world.t)
         assert (leader.id, leader.vehicle_type, leader.actuators) == (0, "virtual", ())
-        assert (leader.x, leader.y, leader.theta, leader.v_x, leader.omega) == (ref.x, ref.y, ref.heading, ref.v_x,
-                                                                                ref.omega)
+        assert (leader.x, leader.y, leader.theta, leader.v_x, leader.omega) == (*path.position(world.t), ref.heading,
+                                                                                ref.v_x, ref.omega)
         assert (leader.x, leader.y) == path.position(world.t)
         assert leader.formation_error == (0.0, 0.0, 0.0)
     m = world.measure()
@@ -350,8 +350,8 @@ def test_noise_is_seeded_and_reproducible():
 
 def test_noise_has_the_configured_standard_deviations_and_no_bias():
     pairs, _, _ = _twins(_chain(n=2), 1500, commands_of=lambda world: {})
-    own = np.array([[a - b for a, b in zip(noisy.own[1][2:], clean.own[1][2:])] for noisy, clean in pairs])
-    ranging = np.array([[noisy.links[(0, 1)][i] - clean.links[(0, 1)][i] for i in (3, 4, 5)]
+    own = np.array([[a - b for a, b in zip(noisy.own[1][1:], clean.own[1][1:])] for noisy, clean in pairs])
+    ranging = np.array([[a - b for a, b in zip(noisy.links[(0, 1)].pose, clean.links[(0, 1)].pose)]
                         for noisy, clean in pairs])
     expected_own = [NOISE.heading_rad, NOISE.velocity_mps, NOISE.velocity_mps, NOISE.yaw_rate_rad_s,
                     NOISE.acceleration_mps2, NOISE.acceleration_mps2, NOISE.yaw_acceleration_rad_s2]
@@ -377,7 +377,7 @@ def test_only_the_observer_s_ranging_and_the_owner_s_motion_are_noisy():
     for noisy, clean in pairs:
         assert noisy.own[0] == clean.own[0] and noisy.own[1] == clean.own[1] and noisy.own[2] != clean.own[2]
         assert noisy.links[(0, 1)] == clean.links[(0, 1)]
-        assert noisy.links[(1, 2)][3:6] != clean.links[(1, 2)][3:6]
+        assert noisy.links[(1, 2)].pose != clean.links[(1, 2)].pose
 
 
 def test_a_virtual_leader_broadcasts_its_exact_motion():
@@ -389,8 +389,9 @@ def test_a_virtual_leader_broadcasts_its_exact_motion():
     link = world.measure().links[(0, 1)]
     assert (link.motion.heading, link.motion.v_x, link.motion.omega) == (ref.heading, ref.v_x, ref.omega)
     x1, y1, th1, *_ = world.state(1)
-    exact_dx = math.cos(th1) * (ref.x - x1) + math.sin(th1) * (ref.y - y1)
-    assert link.dx != exact_dx and link.dx == pytest.approx(exact_dx, abs=0.05)
+    ref_x, ref_y = sine_path().position(world.t)
+    exact_dx = math.cos(th1) * (ref_x - x1) + math.sin(th1) * (ref_y - y1)
+    assert link.pose.dx != exact_dx and link.pose.dx == pytest.approx(exact_dx, abs=0.05)
 
 
 def test_faults_do_not_shift_the_noise_of_other_edges():
