@@ -7,17 +7,14 @@ import numpy as np
 import pytest
 
 from hetform_agent.acceleration_filter import AccelerationFilterError, AccelerationLowPass
-from hetform_agent.motion import Motion, NeighborSample, RelativePose, world_motion
+from hetform_agent.motion import Motion, NeighborSample, RelativePose, with_world_motion, world_motion
 
 
 def _sample(t: float, velocity: tuple[float, float], acceleration: tuple[float, float], heading: float = 0.7,
             omega: float = 0.3, j: int = 2) -> NeighborSample:
     """A sample of neighbor j whose world velocity and acceleration are the given ones."""
-    c, s = math.cos(heading), math.sin(heading)
-    v_x, v_y = c * velocity[0] + s * velocity[1], -s * velocity[0] + c * velocity[1]
-    a_x, a_y = c * acceleration[0] + s * acceleration[1], -s * acceleration[0] + c * acceleration[1]
-    return NeighborSample(j, RelativePose(1.5, -0.5, 0.2),
-                          Motion(t, heading, v_x, v_y, omega, a_x + omega * v_y, a_y - omega * v_x, 0.4))
+    motion = with_world_motion(Motion(t, heading, 0.0, 0.0, omega, 0.0, 0.0, 0.4), velocity, acceleration)
+    return NeighborSample(j, RelativePose(1.5, -0.5, 0.2), motion)
 
 
 def test_zero_time_constant_passes_the_samples_through():

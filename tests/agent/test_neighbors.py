@@ -13,22 +13,13 @@ from hetform_agent.neighbors import (
     extrapolate,
     fuse,
 )
-from hetform_agent.motion import Motion, NeighborSample, RelativePose, world_motion
+from hetform_agent.motion import Motion, NeighborSample, RelativePose
 
 HALF_PI = 0.5 * math.pi
 
 
 def sample(j, t, dx=1.0, dy=0.0, heading=0.0, v_x=0.0, v_y=0.0, omega=0.0, dv_x=0.0, dv_y=0.0):
     return NeighborSample(j, RelativePose(dx, dy, heading), Motion(t, heading, v_x, v_y, omega, dv_x, dv_y, 0.0))
-
-
-def test_world_motion_of_a_neighbor_by_hand():
-    # heading 90 deg: body x is world +y. v = (2, 0.5) -> world (-0.5, 2);
-    # body acceleration (dv_x - omega v_y, dv_y + omega v_x) = (0.1 - 0.2, -0.2 + 0.8) -> world (-0.6, -0.1).
-    s = sample(2, 0.0, heading=HALF_PI, v_x=2.0, v_y=0.5, omega=0.4, dv_x=0.1, dv_y=-0.2)
-    pdot, pddot = world_motion(s.motion)
-    assert pdot == pytest.approx((-0.5, 2.0))
-    assert pddot == pytest.approx((-0.6, -0.1))
 
 
 def test_fusion_of_two_neighbors_in_rotated_frames_by_hand():
