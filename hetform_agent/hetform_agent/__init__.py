@@ -14,6 +14,7 @@ a_y, a_omega           ``a_y``, ``a_omega``         model (1)
 tau_1, tau_2           ``tau1``, ``tau2``           model (1), Eqs. (12)-(13)
 eta_i                  ``eta``                      Assumption 1, Eq. (3)
 w_ij, d_ij(t)          ``weight``, ``Offset``       Eqs. (5)-(6), ``offsets.py``
+rel_j, v_j             ``RelativePose``/``Motion``  Eq. (6) inputs, ``motion.py``
 xbar, ybar             ``pbar`` (and derivatives)   Eq. (6), ``neighbors.py``
 thetabar, omegabar     ``thetabar``, ``omegabar``   ODE (7), ``feasible_heading.py``
 vbar_x, vbar_y         ``vbar_x``, ``vbar_y``       ODE (7)
