@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterable, Mapping, Sequence
+from typing import Iterable, Mapping, NamedTuple, Sequence
 
 from .common import Vec2
 from .motion import Motion, NeighborSample, RelativePose, world_motion
@@ -25,11 +25,11 @@ _STAMP_TOLERANCE_S = 1e-9
 """Slack on the timeout comparison so a gap of exactly link_timeout_s survives float rounding."""
 
 
-@dataclass(frozen=True)
-class FusionTerm:
+class FusionTerm(NamedTuple):
     """One neighbor's contribution to Eq. (6): its weight, measurement and offset d_ij(t).
 
-    d, d_dot, d_ddot are the offset and its derivatives in the world frame.
+    d, d_dot, d_ddot are the offset and its derivatives in the world frame. A NamedTuple: the
+    controller builds one per neighbor every step.
     """
 
     weight: float
