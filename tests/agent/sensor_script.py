@@ -11,16 +11,17 @@ from collections import defaultdict
 from typing import Iterable, Sequence
 
 from geometry_msgs.msg import PointStamped
-from hetform_msgs.msg import BodyMotion, ControlInput, FormationStatus
-from hetform_msgs.msg import RelativePose as RelativePoseMsg
+from hetform_msgs.msg import BodyMotion, ControlInput, FormationStatus, RelativePose
 from rclpy.context import Context
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
 from hetform_agent import topics
 from hetform_agent.conversions import stamp_ns, time_msg
-from hetform_agent.motion import Motion, NeighborSample, RelativePose
+from hetform_agent.motion import Motion, NeighborSample
+from hetform_agent.motion import RelativePose as Pose
 from hetform_bringup.testing import wait_for
+from hetform_sim.messages import fill_motion, fill_relative_pose, motion_message, relative_pose_message, stamp_of
 
 AT_REST = Motion(0.0, 0.0, 0.0, 0.0, 0.0)
 """A vehicle at rest heading along world x (``AT_REST._replace(v_x=0.5)`` moves it). The script
@@ -29,7 +30,7 @@ stamps what it publishes with the t it is given, so the t of a motion it publish
 
 def neighbor(j: int, dx: float, dy: float, dtheta: float = 0.0, motion: Motion = AT_REST) -> NeighborSample:
     """What neighbor j's edge delivers: its pose in the agent's body frame and its motion."""
-    return NeighborSample(j, RelativePose(dx, dy, dtheta), motion)
+    return NeighborSample(j, Pose(dx, dy, dtheta), motion)
 
 
 def ns(t: float) -> int:
@@ -53,7 +54,7 @@ class SensorScript:
         self.agent_id = agent_id
         qos = topics.sensor_qos(mode)
         self._own = self.node.create_publisher(BodyMotion, topics.motion_topic(agent_id), qos)
-        self._poses = {j: self.node.create_publisher(RelativePoseMsg, topics.relative_pose_topic(agent_id, j), qos)
+        self._poses = {j: self.node.create_publisher(RelativePose, topics.relative_pose_topic(agent_id, j), qos)
                        for j in neighbors}
         self._motions = {j: self.node.create_publisher(BodyMotion, topics.neighbor_motion_topic(agent_id, j), qos)
                          for j in neighbors}
@@ -92,12 +93,9 @@ class SensorScript:
         self._clock.publish(Clock(clock=time_msg(ns(t))))
 
     @staticmethod
-    def _motion_msg(who: int, t: float, m: Motion) -> BodyMotion:
-        msg = BodyMotion(id=who, heading=m.heading)
-        msg.header.stamp = time_msg(ns(t))
-        msg.header.frame_id = f"agent_{who}/base_link"
-        msg.velocity.linear.x, msg.velocity.linear.y, msg.velocity.angular.z = m.v_x, m.v_y, m.omega
-        msg.acceleration.linear.x, msg.acceleration.linear.y, msg.acceleration.angular.z = m.dv_x, m.dv_y, m.domega
+    def _motion_msg(who: int, t: float, motion: Motion) -> BodyMotion:
+        msg = motion_message(who)
+        fill_motion(msg, motion, stamp_of(t))
         return msg
 
     def own(self, t: float, motion: Motion = AT_REST, links_up: Sequence[int] = ()) -> None:
@@ -110,9 +108,8 @@ class SensorScript:
         """Publish neighbor ``sample.id``'s relative pose and/or motion stamped t."""
         j = sample.id
         if "pose" in parts.split("+"):
-            dx, dy, dtheta = sample.pose
-            pose = RelativePoseMsg(observer_id=self.agent_id, target_id=j, dx=dx, dy=dy, dtheta=dtheta)
-            pose.header.stamp = time_msg(ns(t))
+            pose = relative_pose_message(self.agent_id, j)
+            fill_relative_pose(pose, sample, stamp_of(t))
             self._poses[j].publish(pose)
         if "motion" in parts.split("+"):
             self._motions[j].publish(self._motion_msg(j, t, sample.motion))
