@@ -48,7 +48,8 @@ from typing import Mapping, Protocol
 from . import paths
 from .common import Vec2
 from .error_transform import error_z, psi
-from .feasible_heading import OMEGABAR_MAX_RAD_S, VBAR_X_FLOOR_MPS, FeasibleHeading, HeadingState
+from .feasible_heading import (HEADING_MAX_SUBSTEP_S, OMEGABAR_MAX_RAD_S, VBAR_X_FLOOR_MPS, FeasibleHeading,
+                               HeadingState)
 from .acceleration_filter import AccelerationLowPass
 from .disturbance_estimate import DisturbanceEstimate
 from .feedback_transformation import tau1_surge, tau2_yaw
@@ -152,7 +153,7 @@ class ControllerConfig:
     link_timeout_s: float = 0.03
     actuator_min: tuple[float, float] | None = None
     actuator_max: tuple[float, float] | None = None
-    max_substep_s: float = 1e-3
+    max_substep_s: float = HEADING_MAX_SUBSTEP_S
     derivative_tau_s: float | None = None
     vbar_x_floor_mps: float = VBAR_X_FLOOR_MPS
     omegabar_max_rad_s: float = OMEGABAR_MAX_RAD_S

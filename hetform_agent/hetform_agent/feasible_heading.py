@@ -44,6 +44,11 @@ VBAR_X_FLOOR_MPS = 0.1
 """Smallest |vbar_x| used as the divisor of the first-order heading ODE [m/s]."""
 OMEGABAR_MAX_RAD_S = 10.0
 """Bound on |omegabar| [rad/s]."""
+HEADING_MAX_SUBSTEP_S = 0.01
+"""Default longest RK4 substep of ODE (7) [s]: one step per 100 Hz period. Its fastest rate,
+d omegabar / d thetabar, is about -23 1/s (vessel Eq. (29)), so h |lambda| = 0.23 is not stiff
+for RK4 (stability bound 2.8); 1 ms substeps change Example 1's RMS error by < 0.01 mm
+(docs/realtime.md#substeps)."""
 _TINY_MOTION = 1e-3
 """Below this norm pbar' (m/s) or pbar'' (m/s^2) gives no direction for thetabar(0)."""
 
@@ -181,7 +186,7 @@ class FeasibleHeading:
     trajectory at the last sample.
     """
 
-    def __init__(self, vehicle: Vehicle, max_substep_s: float = 1e-3, derivative_tau_s: float = 0.01,
+    def __init__(self, vehicle: Vehicle, max_substep_s: float = HEADING_MAX_SUBSTEP_S, derivative_tau_s: float = 0.01,
                  vbar_x_floor: float = VBAR_X_FLOOR_MPS, omegabar_max: float = OMEGABAR_MAX_RAD_S,
                  corrector: bool = False) -> None:
         """:param vehicle: the own vehicle model.

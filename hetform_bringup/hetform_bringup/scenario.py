@@ -33,13 +33,13 @@ from hetform_agent.paths import PathError, WaypointPath, circle_path, line_path,
 from hetform_agent.paths import Path as ReferencePath
 from hetform_agent.switching import SWITCHING_KINDS
 from hetform_agent.vehicles import VEHICLE_KINDS, Vehicle, VehicleParameterError, make_vehicle
+from hetform_sim.plant import MAX_SUBSTEP_S
 from hetform_sim.world_config import NO_NOISE, NOISE_PRESETS, SensorNoise
 
 Level = Literal["error", "warning"]
 Pose = tuple[float, float, float]
 
 DEFAULT_CONTROL_RATE_HZ = 100.0
-DEFAULT_MAX_SUBSTEP_S = 0.001
 DEFAULT_AGENT_TIMEOUT_S = 5.0
 DEFAULT_COMMAND_TIMEOUT_PERIODS = 5.0
 """command_timeout_s (the actuator watchdog, docs/faults.md) defaults to this many control periods."""
@@ -716,7 +716,7 @@ class _Parser:
         mode = self.string(m.get("mode", "lockstep"), "timing.mode", MODES) or "lockstep"
         link_timeout = self.optional_number(m, "link_timeout_s", "timing",
                                             LINK_TIMEOUT_PERIODS / rate, positive=True)
-        substep = self.optional_number(m, "max_substep_s", "timing", DEFAULT_MAX_SUBSTEP_S, positive=True)
+        substep = self.optional_number(m, "max_substep_s", "timing", MAX_SUBSTEP_S, positive=True)
         agent_timeout = self.optional_number(m, "agent_timeout_s", "timing", DEFAULT_AGENT_TIMEOUT_S,
                                              positive=True)
         command_timeout = self.optional_number(m, "command_timeout_s", "timing",

@@ -23,6 +23,7 @@ from hetform_agent.offsets import Offset
 from hetform_agent.paths import PathError, make_path
 from hetform_agent.vehicles import VEHICLE_KINDS, VehicleParameterError, make_vehicle
 
+from .plant import MAX_SUBSTEP_S
 from .world_config import (COMMAND_TIMEOUT_ACTIONS, AgentConfig, EdgeConfig, FaultConfig, LeaderConfig, SensorNoise,
                            WorldConfig)
 
@@ -273,7 +274,7 @@ def read_world(node: Node | Mapping[str, Any], settings: RunSettings) -> WorldCo
                        "start_s": read.numbers, "end_s": read.numbers, "value": read.numbers}))
     return WorldConfig(agents=agents, edges=tuple(edges), leader=LeaderConfig(leader_type, path), faults=faults,
                        control_period_s=settings.control_period_s,
-                       max_substep_s=_positive(read.number("max_substep_s", 1e-3), "max_substep_s"),
+                       max_substep_s=_positive(read.number("max_substep_s", MAX_SUBSTEP_S), "max_substep_s"),
                        max_speed_mps=_positive(read.number("max_speed_mps", 50.0), "max_speed_mps"),
                        seed=read.integer("seed", 0), **_watchdog(read, settings))
 

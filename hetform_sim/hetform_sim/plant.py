@@ -6,6 +6,13 @@ from typing import Callable, Sequence, cast
 
 from hetform_agent.vehicles import State, Vehicle
 
+MAX_SUBSTEP_S = 0.01
+"""Default longest RK4 substep of a plant [s]: one step per 100 Hz period. The fastest rate of
+every shipped plant (largest |eigenvalue| of its Jacobian over speeds up to 3 m/s) is at most
+16 1/s (robot Eq. (31); vessels 8-10, PVTOL 2), so h |lambda| <= 0.16, far inside RK4's stability
+bound (2.8), and the disturbances' sin 20t is sampled 31 times per period
+(docs/realtime.md#substeps)."""
+
 DisturbanceFn = Callable[[float], Sequence[float]]
 """t -> (delta_x, delta_y, delta_omega) in the sense of model (1)."""
 
@@ -63,7 +70,7 @@ def substep_count(period: float, max_substep_s: float) -> int:
 
 
 def integrate(vehicle: Vehicle, state: Sequence[float], actuators: Sequence[float], t0: float,
-              period: float, disturbance_fn: DisturbanceFn, max_substep_s: float = 1e-3) -> State:
+              period: float, disturbance_fn: DisturbanceFn, max_substep_s: float = MAX_SUBSTEP_S) -> State:
     """Integrate the plant over one control period with equal RK4 substeps <= max_substep_s.
 
     The substep boundaries are t0 + k * period / n, so the disturbance evaluated at the end of

@@ -13,6 +13,7 @@ from typing import Any, Callable, Literal
 from hetform_agent.common import LEADER_ID
 from hetform_agent.offsets import Offset
 from hetform_agent.vehicles import Vehicle
+from .plant import MAX_SUBSTEP_S
 
 FAULT_KINDS = ("break", "loss", "delay")
 COMMAND_TIMEOUT_ACTIONS = ("zero", "hold")
@@ -174,7 +175,7 @@ class WorldConfig:
     leader: LeaderConfig = field(default_factory=LeaderConfig)
     faults: tuple[FaultConfig, ...] = ()
     control_period_s: float = 0.01
-    max_substep_s: float = 1e-3
+    max_substep_s: float = MAX_SUBSTEP_S
     max_speed_mps: float = 50.0
     seed: int = 0
     command_timeout_s: float | None = None

@@ -172,7 +172,7 @@ def test_actuator_watchdog_keys():
 def test_defaults():
     sc = loads(MINIMAL)
     assert (sc.timing.control_rate_hz, sc.timing.mode, sc.linear_law) == (100.0, "lockstep", "remark3")
-    assert sc.timing.link_timeout_s == pytest.approx(0.03) and sc.timing.max_substep_s == 0.001
+    assert sc.timing.link_timeout_s == pytest.approx(0.03) and sc.timing.max_substep_s == 0.01
     assert (sc.timing.command_timeout_s, sc.timing.on_command_timeout) == (pytest.approx(0.05), "zero")
     g = sc.agents[0].gains
     assert (g.lambda_, g.k1, g.k2, g.c, g.phi) == (-1.0, 3.0, 3.0, 3.0, 0.05)

@@ -33,7 +33,7 @@ def test_defaults_and_integer_values_are_accepted(ros_context):
     assert settings.steps == 200
     assert (settings.agent_timeout_s, settings.resend_s, settings.startup_timeout_s) == (5.0, 0.5, 60.0)
     assert (settings.participant_window, settings.markers_every, settings.participants) == (20, 20, ())
-    assert world.control_period_s == 0.01 and world.max_substep_s == 1e-3 and world.seed == 0
+    assert world.control_period_s == 0.01 and world.max_substep_s == 0.01 and world.seed == 0
     assert [a.id for a in world.agents] == [0, 1]
     assert world.agents[1].initial_pose == (1.0, -2.0, 0.0) and world.agents[1].vehicle.kind == "diff_drive"
     assert world.agents[0].disturbance == ("0", "0", "0") and world.agents[0].actuator_max is None

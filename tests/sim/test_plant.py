@@ -8,7 +8,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from hetform_agent.vehicles import PARAMETER_SETS, make_vehicle
-from hetform_sim.plant import integrate, rk4_step, substep_count
+from hetform_sim.plant import MAX_SUBSTEP_S, integrate, rk4_step, substep_count
 
 ACTUATORS = {"eq29": (2.0, 0.1), "eq30": (3.0, -0.2), "eq31": (0.02, 0.005), "cybership2": (5.0, 0.3),
              "pvtol_example2": (10.5, 0.02)}
@@ -65,5 +65,29 @@ def test_integrate_is_equal_substeps_with_held_input():
 def test_integrate_over_a_control_period_is_accurate():
     vehicle = make_vehicle("diff_drive", "eq31")
     state = (0.0, 0.0, 0.0, 0.5, 0.0, 0.0)
-    result = integrate(vehicle, state, (0.01, 0.02), 0.0, 0.01, paper_disturbance)
-    np.testing.assert_allclose(result, _reference(vehicle, state, (0.01, 0.02), 0.01), atol=1e-12)
+    reference = _reference(vehicle, state, (0.01, 0.02), 0.01)
+    fine = integrate(vehicle, state, (0.01, 0.02), 0.0, 0.01, paper_disturbance, max_substep_s=1e-3)
+    np.testing.assert_allclose(fine, reference, atol=1e-12)
+    one_step = integrate(vehicle, state, (0.01, 0.02), 0.0, 0.01, paper_disturbance)  # the default: 10 ms
+    np.testing.assert_allclose(one_step, reference, atol=1e-10)
+
+
+@pytest.mark.parametrize("name", sorted(PARAMETER_SETS))
+def test_default_substep_is_far_from_rk4s_stability_bound(name):
+    """MAX_SUBSTEP_S's claim: h |lambda| <= 0.16 for every shipped plant at speeds up to 3 m/s."""
+    kind, _ = PARAMETER_SETS[name]
+    vehicle = make_vehicle(kind, name)
+    rng = np.random.default_rng(7)
+    fastest = 0.0
+    for _ in range(100):
+        state = np.array([0.0, 0.0, rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-1.5, 1.5), rng.uniform(-2, 2)])
+        actuators = tuple(rng.uniform(-5, 5, size=2))
+        f0 = np.array(vehicle.plant_derivative(tuple(state), actuators, (0.0, 0.0, 0.0)))
+        jacobian = np.empty((6, 6))
+        for j in range(6):
+            moved = state.copy()
+            moved[j] += 1e-6
+            jacobian[:, j] = (np.array(vehicle.plant_derivative(tuple(moved), actuators, (0.0, 0.0, 0.0))) - f0) / 1e-6
+        fastest = max(fastest, float(np.max(np.abs(np.linalg.eigvals(jacobian)))))
+    assert fastest * MAX_SUBSTEP_S <= 0.17
+    assert substep_count(0.01, MAX_SUBSTEP_S) == 1
