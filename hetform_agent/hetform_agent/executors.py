@@ -47,3 +47,12 @@ def spin_until_done(executor: Executor, future: Future) -> None:
         if not executor.context.ok():
             from rclpy.executors import ExternalShutdownException
             raise ExternalShutdownException()
+
+
+def spin_for(executor: Executor, seconds: float) -> None:
+    """Run every callback that becomes ready within ``seconds``, then return.
+
+    A supervisor loop (the launcher's) does its own checks between calls: one call per event
+    (``spin_once``) would repeat those checks for every message of every step.
+    """
+    executor.spin_until_future_complete(Future(), timeout_sec=seconds)

@@ -36,6 +36,9 @@ RUNS_DIR = Path("runs")
 RUN_STATS_WAIT_S = 2.0
 """Longest the launcher waits for /sim/run_stats after the simulator ended [s]."""
 PROGRESS_PERIOD_S = 0.5
+SUPERVISE_PERIOD_S = 0.01
+"""How often the process-per-node launcher checks its children and the scenario's stop_agent
+times between callbacks [s] (a 20-step participant window lets the simulator run ahead that far)."""
 LAUNCHER_PARTICIPANT = "launcher"
 """The launcher's ground-truth watch is a lockstep participant: its summary misses no step."""
 
@@ -384,7 +387,8 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     """
     import rclpy
     from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
+
+    from hetform_agent.executors import make_executor, spin_for
 
     from .processes import ProcessGroup, kill_signal_name
 
@@ -402,7 +406,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     rclpy.init(context=context, domain_id=plan.domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
     watch = GroundTruthWatch()
     node = _watch_node(context, watch, scenario.node_ids)
-    executor = SingleThreadedExecutor(context=context)
+    executor = make_executor(context)
     executor.add_node(node)
     logs = plan.run_dir / "logs"
     stops = scenario.agent_stops()
@@ -418,7 +422,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
         while sim.poll() is None:
             if interrupted:
                 raise _Interrupted
-            executor.spin_once(timeout_sec=0.05)
+            spin_for(executor, SUPERVISE_PERIOD_S)
             progress.update(watch)
             latest = watch.latest
             for agent, at_s in list(stops.items()):
@@ -516,7 +520,7 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
             executor.add_node(n)
         stops = scenario.agent_stops()
         while not sim.done.done():
-            executor.spin_once(timeout_sec=0.05)
+            spin_for(executor, SUPERVISE_PERIOD_S)
             progress.update(watch)
             latest = watch.latest
             for agent, at_s in list(stops.items()):
