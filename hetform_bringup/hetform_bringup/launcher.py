@@ -477,23 +477,24 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
 
 
 def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: list | None = None) -> int:
-    """Run the simulator and every agent on one executor in this process, the recorder on its own.
+    """Run the simulator and every agent on one executor in this process; the recorder, if any, in its own.
 
-    The graph spins on the EventsExecutor; the recorder needs MessageInfo callbacks, which only
-    the SingleThreadedExecutor offers, so it spins one in a thread of its own (:class:`_RecorderSpin`)
-    instead of pulling the whole graph back onto that slower executor.
+    The graph spins on the EventsExecutor, which holds the GIL while it runs: a recorder in the
+    same process (it needs the SingleThreadedExecutor's MessageInfo callbacks) took turns with
+    the graph for it and halved the run's speed. As its own process, like ``ros2 bag record``,
+    it runs on the other core (docs/realtime.md#recording).
 
     :param timings: receives the simulator's RunTiming (from /sim/run_stats) if it came.
     """
     import rclpy
     from rclpy.context import Context
 
-    from hetform_agent.executors import make_executor
+    from hetform_agent.executors import make_executor, spin_for
     from hetform_agent.node import AgentNode
     from hetform_sim.node import SimulatorNode
 
     from .params import agent_parameters, simulator_parameters
-    from .recorder import RecorderNode, drain
+    from .processes import ProcessGroup, kill_signal_name
 
     scenario = plan.scenario
     context = Context()
@@ -502,17 +503,15 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
     executor = make_executor(context)
     watch = GroundTruthWatch()
     nodes = [_watch_node(context, watch, scenario.node_ids)]
+    group = ProcessGroup(_child_env(plan))
     code = EXIT_OK
-    recorder = None
-    recorder_spin = None
     try:
         if plan.bag is not None:
-            recorder = RecorderNode(plan.bag, plan.topics, attachments=attachments(plan), context=context)
-            recorder_spin = _RecorderSpin(recorder, context)
+            group.start("recorder", _node_argv("recorder", plan), plan.run_dir / "logs" / "recorder.log")
         agents = {i: AgentNode(i, parameter_overrides=agent_parameters(scenario, i), context=context)
                   for i in scenario.node_ids}
         nodes += agents.values()
-        participants = [LAUNCHER_PARTICIPANT] + (["recorder"] if recorder is not None else [])
+        participants = [LAUNCHER_PARTICIPANT] + (["recorder"] if plan.bag is not None else [])
         sim = SimulatorNode(context=context, parameter_overrides=_as_parameters(
             simulator_parameters(scenario, participants=participants)))
         nodes.append(sim)
@@ -531,57 +530,28 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
                     watch.announce_exit(agent, f"stopped by the scenario ({STOP_AGENT})")
                     report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault {STOP_AGENT})")
                     del stops[agent]
+            for child, exit_code in group.unexpected_exits():
+                report(f"error: {child.name} died ({kill_signal_name(exit_code)}): "
+                       f"{child.last_log_line() or 'no output'}; the run goes on unrecorded")
+                code = EXIT_NODE_DIED
         _await_run_stats(executor, watch)
         outcome = sim.done.result()
         if outcome.exit_code != 0:
             code = EXIT_DIVERGED if outcome.exit_code == EXIT_DIVERGED else EXIT_FAILED
             report(f"error: {outcome.message}")
-        if recorder_spin is not None:
-            recorder_spin.stop()
-            drain(recorder_spin.executor, recorder)
     except KeyboardInterrupt:
         code = EXIT_INTERRUPTED
         report("interrupted: stopping every node")
     finally:
         progress.update(watch, force=True)
         progress.close()
-        if recorder_spin is not None:
-            recorder_spin.stop()
-            recorder_spin.executor.remove_node(recorder)
-        if recorder is not None:
-            recorder.finish()
-            recorder.destroy_node()
         for n in nodes:
             executor.remove_node(n)
             n.destroy_node()
         context.try_shutdown()
+        group.stop_all()  # the recorder has every step: the simulator waited for its progress
     _print_summary(plan, watch, report, timings)
     return code
-
-
-class _RecorderSpin:
-    """The in-process recorder on a SingleThreadedExecutor of its own, spun in a thread until stop()."""
-
-    def __init__(self, recorder, context) -> None:
-        from rclpy.executors import SingleThreadedExecutor
-        self.executor = SingleThreadedExecutor(context=context)
-        self.executor.add_node(recorder)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._spin, name="recorder", daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        from rclpy.executors import ExternalShutdownException
-        try:
-            while not self._stop.is_set():
-                self.executor.spin_once(timeout_sec=0.05)
-        except ExternalShutdownException:
-            pass
-
-    def stop(self) -> None:
-        """Stop spinning (idempotent); the executor is then free for a drain in this thread."""
-        self._stop.set()
-        self._thread.join()
 
 
 def _await_run_stats(executor, watch: GroundTruthWatch) -> None:
