@@ -39,6 +39,8 @@ PROGRESS_PERIOD_S = 0.5
 SUPERVISE_PERIOD_S = 0.01
 """How often the process-per-node launcher checks its children and the scenario's stop_agent
 times between callbacks [s] (a 20-step participant window lets the simulator run ahead that far)."""
+RECORDER_NICENESS = 10
+"""The recorder process's nice value in a realtime run (docs/realtime.md#recording)."""
 LAUNCHER_PARTICIPANT = "launcher"
 """The launcher's ground-truth watch is a lockstep participant: its summary misses no step."""
 
@@ -414,7 +416,9 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     code = EXIT_OK
     try:
         if plan.bag is not None:
-            group.start("recorder", argv_of("recorder", _node_argv("recorder", plan)), logs / "recorder.log")
+            # Realtime: the recorder buffers, the control loop cannot wait; it yields the CPU to it.
+            group.start("recorder", argv_of("recorder", _node_argv("recorder", plan)), logs / "recorder.log",
+                        niceness=RECORDER_NICENESS if scenario.timing.mode == "realtime" else 0)
         for agent in scenario.node_ids:
             group.start(f"agent_{agent}", argv_of(f"agent_{agent}", _node_argv("agent", plan, agent)),
                         logs / f"agent_{agent}.log")

@@ -7,6 +7,7 @@ SIGTERM and SIGKILL after grace periods.
 from __future__ import annotations
 
 import ctypes
+import os
 import signal
 import subprocess
 import time
@@ -31,6 +32,7 @@ class Child:
     argv: list[str]
     log_path: Path
     process: subprocess.Popen | None = None
+    niceness: int = 0
     expected_exit: bool = False  # set when the launcher stops it on purpose (a stop_agent fault)
     stopped_at: float | None = None
     _log: object = field(default=None, repr=False)
@@ -38,8 +40,15 @@ class Child:
     def start(self, env: dict[str, str]) -> None:
         """Start the process, its stdout and stderr going to ``log_path``."""
         self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed in close_log()
+        niceness = self.niceness
+
+        def prepare() -> None:
+            _die_with_parent()
+            if niceness:
+                os.nice(niceness)
+
         self.process = subprocess.Popen(self.argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
-                                        stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent)
+                                        stdin=subprocess.DEVNULL, preexec_fn=prepare)
 
     @property
     def pid(self) -> int:
@@ -78,9 +87,9 @@ class ProcessGroup:
         self.env = env
         self.children: dict[str, Child] = {}
 
-    def start(self, name: str, argv: Sequence[str], log_path: Path) -> Child:
-        """Start a named child."""
-        child = Child(name, list(argv), log_path)
+    def start(self, name: str, argv: Sequence[str], log_path: Path, niceness: int = 0) -> Child:
+        """Start a named child (``niceness`` > 0: at a lower scheduling priority)."""
+        child = Child(name, list(argv), log_path, niceness=niceness)
         child.start(self.env)
         self.children[name] = child
         return child
