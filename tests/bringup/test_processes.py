@@ -1,0 +1,36 @@
+"""The launcher's child processes: log capture, niceness, ordered stop."""
+from __future__ import annotations
+
+import sys
+import time
+
+from hetform_bringup.processes import ProcessGroup
+
+
+def _run(group: ProcessGroup, name: str, code: str, tmp_path, niceness: int = 0) -> str:
+    child = group.start(name, [sys.executable, "-c", code], tmp_path / f"{name}.log", niceness=niceness)
+    child.process.wait(timeout=30)
+    child.close_log()
+    return (tmp_path / f"{name}.log").read_text().strip()
+
+
+def test_a_child_gets_the_niceness_it_is_started_with(tmp_path):
+    group = ProcessGroup({})
+    base = int(_run(group, "base", "import os; print(os.nice(0))", tmp_path))
+    assert int(_run(group, "niced", "import os; print(os.nice(0))", tmp_path, niceness=10)) == min(19, base + 10)
+
+
+def test_stop_all_stops_a_running_child_with_sigint(tmp_path):
+    group = ProcessGroup({})
+    code = ("import signal, sys, time\n"
+            "signal.signal(signal.SIGINT, lambda *_: (print('got SIGINT', flush=True), sys.exit(0)))\n"
+            "print('up', flush=True)\n"
+            "time.sleep(60)\n")
+    child = group.start("sleeper", [sys.executable, "-c", code], tmp_path / "sleeper.log")
+    deadline = time.monotonic() + 30.0
+    while "up" not in (tmp_path / "sleeper.log").read_text() and time.monotonic() < deadline:
+        time.sleep(0.05)  # its SIGINT handler is installed once it printed
+    group.stop_all(grace_s=10.0)
+    assert child.poll() == 0
+    assert "got SIGINT" in (tmp_path / "sleeper.log").read_text()
+    assert group.alive_pids() == []
