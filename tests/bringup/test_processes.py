@@ -4,7 +4,11 @@ from __future__ import annotations
 import sys
 import time
 
+import pytest
+
 from hetform_bringup.processes import ProcessGroup
+
+pytestmark = pytest.mark.slow  # starts processes
 
 
 def _run(group: ProcessGroup, name: str, code: str, tmp_path, niceness: int = 0) -> str:
