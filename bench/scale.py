@@ -41,6 +41,7 @@ class RunFigures:
     overruns_pct: float = float("nan")
     p99_ms: float = float("nan")
     startup_s: float = float("nan")
+    kept_up: bool = True
     rss_mib: dict[str, float] = field(default_factory=dict)
 
 
@@ -100,6 +101,8 @@ def hetform_run(scenario: Path, duration: float, domain: int, *, in_process: boo
             figures.startup_s = float(m.group(1))
         elif (m := _AGENT_ROW.match(line)) is not None:
             p99s.append(float(m.group(3)))
+        elif line.startswith("realtime NOT kept"):
+            figures.kept_up = False
     figures.p99_ms = max(p99s, default=float("nan"))
     if figures.rtf != figures.rtf:
         raise SystemExit(f"no timing in the summary of {' '.join(argv)}:\n{out}")
@@ -119,9 +122,9 @@ def main() -> None:
     print(f"{os.cpu_count()} cores, load average at start {os.getloadavg()[0]:.2f}; {duration:g} s simulated at 100 Hz,"
           " no recording")
     print("| N | lockstep in-process RTF | lockstep process/node RTF | realtime achieved RTF | realtime overruns "
-          "| realtime worst p99 latency | RSS agent / sim process | start-up (process/node) |")
-    print("|---|---|---|---|---|---|---|---|")
-    rows = []
+          "| realtime kept | realtime worst p99 latency | RSS agent / sim process | start-up (process/node) |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    rows, held = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for n in sizes:
             path = Path(tmp) / f"rings_{n}.yaml"
@@ -130,10 +133,14 @@ def main() -> None:
             procs = hetform_run(path, duration, args.domain + 1, in_process=False, realtime=False)
             real = hetform_run(path, duration, args.domain + 2, in_process=False, realtime=True)
             rows.append((n, inproc.rtf, procs.rtf, real.rtf))
+            if real.kept_up:
+                held.append(n)
             print(f"| {n} | {inproc.rtf:.2f}x | {procs.rtf:.2f}x | {real.rtf:.3f}x | {real.overruns_pct:.1f} % "
-                  f"| {real.p99_ms:.1f} ms | {procs.rss_mib.get('agent', float('nan')):.0f} / "
+                  f"| {'yes' if real.kept_up else 'no'} | {real.p99_ms:.1f} ms | {procs.rss_mib.get('agent', float('nan')):.0f} / "
                   f"{procs.rss_mib.get('sim', float('nan')):.0f} MiB | {procs.startup_s:.1f} s |", flush=True)
     print(f"load average at end {os.getloadavg()[0]:.2f}")
+    print("largest N that kept real time (achieved RTF >= 0.99, overruns < 0.5 %): "
+          + (str(max(held)) if held else f"none of {sizes}"))
     if args.plot is not None:
         import matplotlib
         matplotlib.use("Agg")
