@@ -136,7 +136,8 @@ def main() -> None:
             if real.kept_up:
                 held.append(n)
             print(f"| {n} | {inproc.rtf:.2f}x | {procs.rtf:.2f}x | {real.rtf:.3f}x | {real.overruns_pct:.1f} % "
-                  f"| {'yes' if real.kept_up else 'no'} | {real.p99_ms:.1f} ms | {procs.rss_mib.get('agent', float('nan')):.0f} / "
+                  f"| {'yes' if real.kept_up else 'no'} | {real.p99_ms:.1f} ms "
+                  f"| {procs.rss_mib.get('agent', float('nan')):.0f} / "
                   f"{procs.rss_mib.get('sim', float('nan')):.0f} MiB | {procs.startup_s:.1f} s |", flush=True)
     print(f"load average at end {os.getloadavg()[0]:.2f}")
     print("largest N that kept real time (achieved RTF >= 0.99, overruns < 0.5 %): "
