@@ -271,7 +271,11 @@ class SimulatorNode(Node):
     # -- publishing -----------------------------------------------------------------------------
 
     def _publish_sample(self, final: bool, sensors: bool = True) -> None:
-        """Publish step k: /clock, ground truth, link messages, GNSS, markers, own motions last.
+        """Publish step k: /clock, ground truth, GNSS, then agent by agent its links and own motion.
+
+        Agent by agent, so the first agents compute (on the other core) while the simulator still
+        publishes to the rest; each agent's own motion comes after its link messages
+        (docs/design.md#lockstep). Markers go last: nobody waits for them.
 
         :param final: after the last step (or a divergence) only /run_stats, /clock and the
             ground truth go out.
@@ -298,36 +302,35 @@ class SimulatorNode(Node):
         if final or not sensors:
             return
         measurement = world.measure()
+        links = measurement.links
         delivered, fresh = self._delivered, self._fresh
-        delivered.clear()
+        delivered[:] = links
         fresh.clear()
-        for key, link in measurement.links.items():
-            out = self._links[key]
-            taken_now = link.t == t  # both are k * period: exact
-            link_stamp = stamp if taken_now else stamp_of(link.t)
-            fill_relative_pose(out.pose_msg, link, link_stamp)
-            fill_motion(out.motion_msg, link.motion, link_stamp)
-            out.publish()
-            delivered.append(key)
-            if taken_now:
-                fresh.add(key)
+        fresh.update(key for key, link in links.items() if link.t == t)  # both are k * period: exact
         if self._gnss_out is not None:
             publisher, msg = self._gnss_out
             fill_gnss(msg, measurement.gnss, stamp)
             publisher.publish(msg)
-        if self._markers_every and self.steps % self._markers_every == 0:
-            self._markers_pub.publish(build_markers(marker_poses(truths), delivered, self._truth_msg.header.stamp))
         lockstep = self._lockstep
         for agent_id, (publisher, msg) in self._motion_out.items():
+            up = measurement.links_up[agent_id]
+            for j in up:
+                key = (j, agent_id)
+                link, out = links[key], self._links[key]
+                link_stamp = stamp if key in fresh else stamp_of(link.t)
+                fill_relative_pose(out.pose_msg, link, link_stamp)
+                fill_motion(out.motion_msg, link.motion, link_stamp)
+                out.publish()
             fill_motion(msg, measurement.own[agent_id], stamp)
             if lockstep:
-                up = measurement.links_up[agent_id]
                 msg.links_up = list(up)
                 # A delayed sample is announced with its own stamp, so the agent waits for it and uses it.
                 msg.links_stamps = ([] if all((j, agent_id) in fresh for j in up) else
                                     [Time(sec=sec, nanosec=nsec) for sec, nsec in
-                                     (stamp_of(measurement.links[(j, agent_id)].t) for j in up)])
+                                     (stamp_of(links[(j, agent_id)].t) for j in up)])
             publisher.publish(msg)
+        if self._markers_every and self.steps % self._markers_every == 0:
+            self._markers_pub.publish(build_markers(marker_poses(truths), delivered, self._truth_msg.header.stamp))
 
     def _record_lag(self, now_ns: int) -> None:
         """Realtime: the step going out now against its deadline; overruns are logged, rate-limited."""
