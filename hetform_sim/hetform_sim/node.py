@@ -83,12 +83,12 @@ from hetform_msgs.msg import AgentEvent, BodyMotion, ControlInput, GroundTruth, 
 
 from .lockstep import AnswerBook, ProgressGate
 from .markers import build_markers
-from .messages import (clock_message, commanded_actuators, fill_gnss, fill_ground_truth, fill_motion,
+from .messages import (Stamp, clock_message, commanded_actuators, fill_gnss, fill_ground_truth, fill_motion,
                        fill_relative_pose, gnss_message, ground_truth_message, marker_poses, motion_message,
                        relative_pose_message, run_stats_message, set_stamp, stamp_of)
 from .parameters import SimulatorParameterError, read_settings, read_world
 from .timekeeping import DEFAULT_TOLERANCE_PERIODS, CommandLedger, Deadlines, RunTiming, run_timing
-from .world import CommandRejected, Divergence, World
+from .world import CommandRejected, Divergence, VehicleTruth, World
 from .world_config import WorldConfigError
 
 _TICK_S = 0.02
@@ -271,11 +271,12 @@ class SimulatorNode(Node):
     # -- publishing -----------------------------------------------------------------------------
 
     def _publish_sample(self, final: bool, sensors: bool = True) -> None:
-        """Publish step k: /clock, ground truth, GNSS, then agent by agent its links and own motion.
+        """Publish step k: GNSS, agent by agent its links and own motion, then /clock and ground truth.
 
         Agent by agent, so the first agents compute (on the other core) while the simulator still
         publishes to the rest; each agent's own motion comes after its link messages
-        (docs/design.md#lockstep). Markers go last: nobody waits for them.
+        (docs/design.md#lockstep). /clock, the ground truth and the markers go last: no agent
+        waits for them, and their readers (launcher, recorder) may lag by the participant window.
 
         :param final: after the last step (or a divergence) only /run_stats, /clock and the
             ground truth go out.
@@ -294,12 +295,8 @@ class SimulatorNode(Node):
                 self._record_lag(now_ns)
         else:
             self._publish_run_stats(stamp)
-        set_stamp(self._clock_msg.clock, stamp)
-        self._clock_pub.publish(self._clock_msg)
-        truths = world.ground_truth()
-        fill_ground_truth(self._truth_msg, truths, stamp)
-        self._truth_pub.publish(self._truth_msg)
         if final or not sensors:
+            self._publish_truth(stamp)
             return
         measurement = world.measure()
         links = measurement.links
@@ -329,8 +326,18 @@ class SimulatorNode(Node):
                                     [Time(sec=sec, nanosec=nsec) for sec, nsec in
                                      (stamp_of(links[(j, agent_id)].t) for j in up)])
             publisher.publish(msg)
+        truths = self._publish_truth(stamp)
         if self._markers_every and self.steps % self._markers_every == 0:
             self._markers_pub.publish(build_markers(marker_poses(truths), delivered, self._truth_msg.header.stamp))
+
+    def _publish_truth(self, stamp: Stamp) -> list[VehicleTruth]:
+        """/clock and the ground truth of the current step; returns the truths."""
+        set_stamp(self._clock_msg.clock, stamp)
+        self._clock_pub.publish(self._clock_msg)
+        truths = self.world.ground_truth()
+        fill_ground_truth(self._truth_msg, truths, stamp)
+        self._truth_pub.publish(self._truth_msg)
+        return truths
 
     def _record_lag(self, now_ns: int) -> None:
         """Realtime: the step going out now against its deadline; overruns are logged, rate-limited."""

@@ -356,6 +356,7 @@ def test_participant_window_holds_the_simulator_back_until_it_gives_up():
             assert wait_for(lambda: sim.steps >= 30, 10.0)
             seen.append(sim.steps)
             assert wait_for(sim.done.done, 30.0)
+            wait_for(lambda: len(stalled[0].truths) >= 101, 5.0)  # the final one may still be on its way
         finally:
             executor.shutdown()
     # Progress stops at step 10, so the simulator waits at step 30 until the participant times out.
