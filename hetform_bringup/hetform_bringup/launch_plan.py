@@ -108,11 +108,3 @@ def plan_run(scenario_arg: str, *, run_dir: Path | None = None, bag: Path | None
         raise LaunchError(f"--domain must be 0..232, got {domain_id}")
     return RunPlan(scenario, path, run_dir, param_files, bag if scenario.record.enabled else None, selected,
                    domain_id)
-
-
-def attachments(plan: RunPlan) -> dict[str, str]:
-    """The texts a bag stores so that the recording explains itself."""
-    files = {"scenario.yaml": plan.scenario_path.read_text(encoding="utf-8")}
-    for node, path in plan.param_files.items():
-        files[f"params/{path.name}"] = path.read_text(encoding="utf-8")
-    return files

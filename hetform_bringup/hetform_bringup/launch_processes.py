@@ -13,9 +13,13 @@ import sys
 from hetform_agent.common import EXIT_DIVERGED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK
 
 from .launch_plan import RunPlan
-from .launch_watch import GroundTruthWatch, Progress, await_run_stats, print_summary, watch_node
+from .launch_watch import SUPERVISE_PERIOD_S, GroundTruthWatch, Progress, await_run_stats, print_summary, watch_node
 from .params import SIMULATOR_NODE, agent_node_name
 from .scenario import STOP_AGENT
+
+
+RECORDER_NICENESS = 10
+"""The recorder process's nice value in a realtime run (docs/realtime.md#recording)."""
 
 
 def node_argv(kind: str, plan: RunPlan, agent_id: int | None = None) -> list[str]:
@@ -32,7 +36,7 @@ def node_argv(kind: str, plan: RunPlan, agent_id: int | None = None) -> list[str
     return argv
 
 
-def _child_env(plan: RunPlan) -> dict[str, str]:
+def child_env(plan: RunPlan) -> dict[str, str]:
     env = dict(os.environ, ROS_DOMAIN_ID=str(plan.domain_id), PYTHONUNBUFFERED="1")
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     return env
@@ -51,13 +55,14 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     """
     import rclpy
     from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
+
+    from hetform_agent.executors import make_executor, spin_for
 
     from .processes import ProcessGroup, kill_signal_name
 
     scenario = plan.scenario
     argv_of = wrap or (lambda _name, argv: argv)
-    group = ProcessGroup(_child_env(plan))
+    group = ProcessGroup(child_env(plan))
     interrupted: list[int] = []
 
     def on_signal(signum, _frame):
@@ -69,7 +74,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     rclpy.init(context=context, domain_id=plan.domain_id, signal_handler_options=rclpy.SignalHandlerOptions.NO)
     watch = GroundTruthWatch()
     node = watch_node(context, watch, scenario.node_ids)
-    executor = SingleThreadedExecutor(context=context)
+    executor = make_executor(context)
     executor.add_node(node)
     logs = plan.run_dir / "logs"
     stops = scenario.agent_stops()
@@ -77,7 +82,9 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     code = EXIT_OK
     try:
         if plan.bag is not None:
-            group.start("recorder", argv_of("recorder", node_argv("recorder", plan)), logs / "recorder.log")
+            # Realtime: the recorder buffers, the control loop cannot wait; it yields the CPU to it.
+            group.start("recorder", argv_of("recorder", node_argv("recorder", plan)), logs / "recorder.log",
+                        niceness=RECORDER_NICENESS if scenario.timing.mode == "realtime" else 0)
         for agent in scenario.node_ids:
             group.start(f"agent_{agent}", argv_of(f"agent_{agent}", node_argv("agent", plan, agent)),
                         logs / f"agent_{agent}.log")
@@ -85,7 +92,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
         while sim.poll() is None:
             if interrupted:
                 raise _Interrupted
-            executor.spin_once(timeout_sec=0.05)
+            spin_for(executor, SUPERVISE_PERIOD_S)
             progress.update(watch)
             latest = watch.latest
             for agent, at_s in list(stops.items()):

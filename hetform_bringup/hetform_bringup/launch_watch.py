@@ -22,6 +22,9 @@ from .timeline import AgentEventRecord, mode_periods, timeline_lines
 RUN_STATS_WAIT_S = 2.0
 """Longest the launcher waits for /sim/run_stats after the simulator ended [s]."""
 PROGRESS_PERIOD_S = 0.5
+SUPERVISE_PERIOD_S = 0.01
+"""How often a launcher loop checks its children and the scenario's stop_agent times between
+callbacks [s] (``spin_for``; a 20-step participant window lets the simulator run ahead that far)."""
 
 
 @dataclass

@@ -23,7 +23,7 @@ from hetform_agent.common import EXIT_FAILED, EXIT_FELL_BEHIND, EXIT_INTERRUPTED
 
 from .check import load_checked
 from .launch_in_process import run_in_process
-from .launch_plan import LAUNCHER_PARTICIPANT, LaunchError, RunPlan, apply_overrides, attachments, plan_run
+from .launch_plan import LAUNCHER_PARTICIPANT, LaunchError, RunPlan, apply_overrides, plan_run
 from .launch_processes import run_processes
 from .launch_watch import GroundTruthWatch, Progress, Summary, checkpoint_times
 from .params import SIMULATOR_NODE, agent_node_name, write_parameter_files
@@ -205,6 +205,6 @@ def _recorder_node(args: argparse.Namespace, path: Path, scenario: Scenario) -> 
 
 __all__ = [
     "GroundTruthWatch", "LaunchError", "Progress", "RunPlan", "Summary", "add_node_arguments", "add_run_arguments",
-    "apply_overrides", "attachments", "checkpoint_times", "plan_run", "run_in_process", "run_node", "run_processes",
+    "apply_overrides", "checkpoint_times", "plan_run", "run_in_process", "run_node", "run_processes",
     "run_run",
 ]

@@ -19,14 +19,15 @@ from hetform_agent.controller import (
 from hetform_agent.paths import WaypointPath, make_path
 from hetform_agent.paths import Path as ReferencePath
 from hetform_agent.vehicles import Vehicle
+from hetform_sim.plant import MAX_SUBSTEP_S
 from hetform_sim.world_config import NO_NOISE, SensorNoise
 
 Level = Literal["error", "warning"]
 Pose = tuple[float, float, float]
 
 DEFAULT_CONTROL_RATE_HZ = 100.0
-DEFAULT_MAX_SUBSTEP_S = 0.001
 DEFAULT_AGENT_TIMEOUT_S = 5.0
+DEFAULT_MAX_SUBSTEP_S = MAX_SUBSTEP_S  # the plant's own default (one home)
 DEFAULT_OMEGA_MAX_RAD_S = 2.0
 """omega_M of Sec. 4 (|omega_i| <= omega_M) for the k1 condition when a scenario gives none."""
 DEFAULT_GAINS = {"lambda": ControllerConfig.lambda_, "k1": ControllerConfig.k1, "k2": ControllerConfig.k2,
