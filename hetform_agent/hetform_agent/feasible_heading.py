@@ -37,6 +37,7 @@ from typing import Callable
 
 from .common import Vec2
 from .filters import FilteredDerivative
+from .rk4 import rk4_step as rk4
 from .vehicles import Vehicle
 
 
@@ -312,21 +313,26 @@ def _motion_at(pd0: Vec2, pdd0: Vec2, jerk: Vec2, t: float) -> tuple[Vec2, Vec2]
     return ((pd0[0] + 0.5 * t * (pdd0[0] + ax), pd0[1] + 0.5 * t * (pdd0[1] + ay)), (ax, ay))
 
 
-def _rk4_first_order(rate: Callable[[float, Vec2, Vec2], float], thetabar: float, pd0: Vec2, pdd0: Vec2,
-                     jerk: Vec2, h: float, n: int) -> float:
-    """n RK4 substeps of thetabar' = rate(thetabar, pbar'(t), pbar''(t)) over h."""
+def _stage_motions(pd0: Vec2, pdd0: Vec2, jerk: Vec2, h: float, n: int) -> list[tuple[tuple[Vec2, Vec2], ...]]:
+    """(start, midpoint, end) of pbar', pbar'' for each of n substeps of h (a substep's end is the next's start)."""
     step = h / n
+    stages = []
     start = (pd0, pdd0)
     for i in range(n):
         t = i * step
         mid = _motion_at(pd0, pdd0, jerk, t + 0.5 * step)
         end = _motion_at(pd0, pdd0, jerk, t + step)
-        k1 = rate(thetabar, *start)
-        k2 = rate(thetabar + 0.5 * step * k1, *mid)
-        k3 = rate(thetabar + 0.5 * step * k2, *mid)
-        k4 = rate(thetabar + step * k3, *end)
-        thetabar += step / 6.0 * (k1 + 2.0 * (k2 + k3) + k4)
+        stages.append((start, mid, end))
         start = end
+    return stages
+
+
+def _rk4_first_order(rate: Callable[[float, Vec2, Vec2], float], thetabar: float, pd0: Vec2, pdd0: Vec2,
+                     jerk: Vec2, h: float, n: int) -> float:
+    """n RK4 substeps of thetabar' = rate(thetabar, pbar'(t), pbar''(t)) over h."""
+    step = h / n
+    for motions in _stage_motions(pd0, pdd0, jerk, h, n):
+        thetabar = rk4(lambda stage, y: (rate(y[0], *motions[stage]),), (thetabar,), step)[0]
     return thetabar
 
 
@@ -334,21 +340,9 @@ def _rk4_second_order(vehicle: Vehicle, thetabar: float, omegabar: float, pd0: V
                       h: float, n: int, omegabar_max: float) -> tuple[float, float]:
     """n RK4 substeps of (thetabar, omegabar)' = (omegabar, ODE (7)) over h."""
     step = h / n
-    half = 0.5 * step
     rate = omegabar_rate_second_order
-    start = (pd0, pdd0)
-    for i in range(n):
-        t = i * step
-        mid = _motion_at(pd0, pdd0, jerk, t + half)
-        end = _motion_at(pd0, pdd0, jerk, t + step)
-        l1 = rate(vehicle, thetabar, omegabar, *start)
-        w2 = omegabar + half * l1
-        l2 = rate(vehicle, thetabar + half * omegabar, w2, *mid)
-        w3 = omegabar + half * l2
-        l3 = rate(vehicle, thetabar + half * w2, w3, *mid)
-        w4 = omegabar + step * l3
-        l4 = rate(vehicle, thetabar + step * w3, w4, *end)
-        thetabar += step / 6.0 * (omegabar + 2.0 * (w2 + w3) + w4)
-        omegabar = _clamp(omegabar + step / 6.0 * (l1 + 2.0 * (l2 + l3) + l4), omegabar_max)
-        start = end
+    for motions in _stage_motions(pd0, pdd0, jerk, h, n):
+        thetabar, omegabar = rk4(lambda stage, y: (y[1], rate(vehicle, y[0], y[1], *motions[stage])),
+                                 (thetabar, omegabar), step)
+        omegabar = _clamp(omegabar, omegabar_max)
     return thetabar, omegabar

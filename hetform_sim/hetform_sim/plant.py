@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 from typing import Callable, Sequence, cast
 
+from hetform_agent.rk4 import rk4_step as rk4
 from hetform_agent.vehicles import State, Vehicle
 
 MAX_SUBSTEP_S = 0.01
@@ -17,28 +18,11 @@ DisturbanceFn = Callable[[float], Sequence[float]]
 """t -> (delta_x, delta_y, delta_omega) in the sense of model (1)."""
 
 
-def _advance(state: Sequence[float], h: float, k: Sequence[float]) -> State:
-    """state + h * k for a 6-state."""
-    return (state[0] + h * k[0], state[1] + h * k[1], state[2] + h * k[2],
-            state[3] + h * k[3], state[4] + h * k[4], state[5] + h * k[5])
-
-
 def _rk4(vehicle: Vehicle, state: Sequence[float], actuators: Sequence[float], h: float,
          d_start: Sequence[float], d_mid: Sequence[float], d_end: Sequence[float]) -> State:
-    """One classic RK4 step with the disturbance already evaluated at the stage times."""
-    f = vehicle.plant_derivative
-    half = 0.5 * h
-    k1 = f(state, actuators, d_start)
-    k2 = f(_advance(state, half, k1), actuators, d_mid)
-    k3 = f(_advance(state, half, k2), actuators, d_mid)
-    k4 = f(_advance(state, h, k3), actuators, d_end)
-    w = h / 6.0
-    return (state[0] + w * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
-            state[1] + w * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
-            state[2] + w * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),
-            state[3] + w * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
-            state[4] + w * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4]),
-            state[5] + w * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]))
+    """One RK4 step of model (1) with the disturbance already evaluated at the stage times."""
+    f, disturbances = vehicle.plant_derivative, (d_start, d_mid, d_end)
+    return cast(State, rk4(lambda stage, y: f(y, actuators, disturbances[stage]), state, h))
 
 
 def rk4_step(vehicle: Vehicle, state: Sequence[float], actuators: Sequence[float], t: float, h: float,
