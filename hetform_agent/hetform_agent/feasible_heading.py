@@ -313,10 +313,13 @@ def _motion_at(pd0: Vec2, pdd0: Vec2, jerk: Vec2, t: float) -> tuple[Vec2, Vec2]
     return ((pd0[0] + 0.5 * t * (pdd0[0] + ax), pd0[1] + 0.5 * t * (pdd0[1] + ay)), (ax, ay))
 
 
-def _stage_motions(pd0: Vec2, pdd0: Vec2, jerk: Vec2, h: float, n: int) -> list[tuple[tuple[Vec2, Vec2], ...]]:
+_Stages = tuple[tuple[Vec2, Vec2], tuple[Vec2, Vec2], tuple[Vec2, Vec2]]
+
+
+def _stage_motions(pd0: Vec2, pdd0: Vec2, jerk: Vec2, h: float, n: int) -> list[_Stages]:
     """(start, midpoint, end) of pbar', pbar'' for each of n substeps of h (a substep's end is the next's start)."""
     step = h / n
-    stages = []
+    stages: list[_Stages] = []
     start = (pd0, pdd0)
     for i in range(n):
         t = i * step
