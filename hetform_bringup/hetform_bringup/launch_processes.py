@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import signal
 import sys
+import time
 
 from hetform_agent.common import EXIT_DIVERGED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK
 
@@ -20,6 +21,29 @@ from .scenario import STOP_AGENT
 
 RECORDER_NICENESS = 10
 """The recorder process's nice value in a realtime run (docs/realtime.md#recording)."""
+
+
+FIRST_NODES_WAIT_S = 20.0
+"""Longest the launcher waits for the simulator and the recorder to join the graph before it starts
+the agents [s] (then it starts them anyway; the simulator's start gate names what is missing)."""
+
+
+def _await_in_graph(node, executor, names: list[str]) -> None:
+    """Spin until every fully qualified node name in ``names`` is in the graph, bounded.
+
+    Fast DDS's localhost discovery (Jazzy's rmw_fastrtps, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)
+    announces a participant to the first 32 participant ports of the host only, so two
+    participants that both came later never find each other. Agents talk only to the simulator,
+    the recorder and the launcher, so those start first and take low ports: then any number of
+    agents can join (docs/deployment.md#many-processes).
+    """
+    from hetform_agent.executors import spin_for
+    deadline = time.monotonic() + FIRST_NODES_WAIT_S
+    while time.monotonic() < deadline:
+        present = {f"{ns.rstrip('/')}/{name}" for name, ns in node.get_node_names_and_namespaces()}
+        if all(n in present for n in names):
+            return
+        spin_for(executor, 0.05)
 
 
 def node_argv(kind: str, plan: RunPlan, agent_id: int | None = None) -> list[str]:
@@ -59,6 +83,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     from hetform_agent.executors import make_executor, spin_for
 
     from .processes import ProcessGroup, kill_signal_name
+    from .recorder import RECORDER_NODE
 
     scenario = plan.scenario
     argv_of = wrap or (lambda _name, argv: argv)
@@ -85,10 +110,11 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
             # Realtime: the recorder buffers, the control loop cannot wait; it yields the CPU to it.
             group.start("recorder", argv_of("recorder", node_argv("recorder", plan)), logs / "recorder.log",
                         niceness=RECORDER_NICENESS if scenario.timing.mode == "realtime" else 0)
+        sim = group.start("sim", argv_of("sim", node_argv("sim", plan)), logs / "sim.log")
+        _await_in_graph(node, executor, [SIMULATOR_NODE] + ([RECORDER_NODE] if plan.bag is not None else []))
         for agent in scenario.node_ids:
             group.start(f"agent_{agent}", argv_of(f"agent_{agent}", node_argv("agent", plan, agent)),
                         logs / f"agent_{agent}.log")
-        sim = group.start("sim", argv_of("sim", node_argv("sim", plan)), logs / "sim.log")
         while sim.poll() is None:
             if interrupted:
                 raise _Interrupted

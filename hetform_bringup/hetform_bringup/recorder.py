@@ -59,6 +59,8 @@ from hetform_bringup.interfaces import InterfaceError, message_class, normalise_
 
 NODE_NAME = "recorder"
 NODE_NAMESPACE = "/hetform"
+RECORDER_NODE = f"{NODE_NAMESPACE}/{NODE_NAME}"
+"""The recorder's fully qualified node name."""
 SUBSCRIPTION_DEPTH = 1000
 HEARTBEAT_PERIOD_S = 0.2
 DISCOVERY_PERIOD_S = 0.1
