@@ -25,6 +25,8 @@ from __future__ import annotations
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
+from .common import LEADER_ID
+
 NO_PUBLISHER_EVENTS = PublisherEventCallbacks(use_default_callbacks=False)
 NO_SUBSCRIPTION_EVENTS = SubscriptionEventCallbacks(use_default_callbacks=False)
 """Per-step topics skip rclpy's default QoS-event handlers: each adds waitables that the executor
@@ -62,7 +64,7 @@ def status_topic(agent_id: int) -> str:
     return f"{agent_namespace(agent_id)}/status"
 
 
-GNSS_TOPIC = "/agent_0/gnss"
+GNSS_TOPIC = f"{agent_namespace(LEADER_ID)}/gnss"
 GROUND_TRUTH_TOPIC = "/sim/ground_truth"
 MARKERS_TOPIC = "/sim/markers"
 RUN_STATS_TOPIC = "/sim/run_stats"

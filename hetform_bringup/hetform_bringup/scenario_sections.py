@@ -23,7 +23,7 @@ from hetform_agent.offsets import linear_offset_texts, rotating_offset_texts
 from hetform_agent.paths import PathError, WaypointPath, circle_path, line_path, sine_path
 from hetform_agent.switching import SWITCHING_KINDS
 from hetform_agent.vehicles import VEHICLE_KINDS, VehicleParameterError, make_vehicle
-from hetform_sim.world_config import COMMAND_TIMEOUT_ACTIONS, NOISE_PRESETS, SensorNoise
+from hetform_sim.world_config import COMMAND_TIMEOUT_ACTIONS, MAX_SPEED_MPS, NOISE_PRESETS, SensorNoise
 
 from .scenario_model import (
     Agent, Bounds, CURRENT_KEY, ControllerSpec, DEFAULT_AGENT_TIMEOUT_S,
@@ -678,7 +678,7 @@ class SectionParser(Reader):
         if m is None:
             return None
         seed = self.integer(m["seed"], "simulation.seed", minimum=0) if "seed" in m else 0
-        max_speed = self.optional_number(m, "max_speed_mps", "simulation", 50.0, positive=True)
+        max_speed = self.optional_number(m, "max_speed_mps", "simulation", MAX_SPEED_MPS, positive=True)
         markers = self.optional_number(m, "markers_rate_hz", "simulation", 5.0, nonnegative=True)
         return None if seed is None else Simulation(seed, max_speed, markers)
 

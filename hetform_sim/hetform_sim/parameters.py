@@ -24,8 +24,8 @@ from hetform_agent.paths import PathError, make_path
 from hetform_agent.vehicles import VEHICLE_KINDS, VehicleParameterError, make_vehicle
 
 from .plant import MAX_SUBSTEP_S
-from .world_config import (COMMAND_TIMEOUT_ACTIONS, AgentConfig, EdgeConfig, FaultConfig, LeaderConfig, SensorNoise,
-                           WorldConfig)
+from .world_config import (COMMAND_TIMEOUT_ACTIONS, MAX_SPEED_MPS, AgentConfig, EdgeConfig, FaultConfig,
+                           LeaderConfig, SensorNoise, WorldConfig)
 
 if TYPE_CHECKING:  # the ROS-free loop reads a plain mapping and must not load rclpy's node
     from rclpy.node import Node
@@ -273,7 +273,7 @@ def read_world(node: Node | Mapping[str, Any], settings: RunSettings) -> WorldCo
     return WorldConfig(agents=agents, edges=tuple(edges), leader=LeaderConfig(leader_type, path), faults=faults,
                        control_period_s=settings.control_period_s,
                        max_substep_s=_positive(read.number("max_substep_s", MAX_SUBSTEP_S), "max_substep_s"),
-                       max_speed_mps=_positive(read.number("max_speed_mps", 50.0), "max_speed_mps"),
+                       max_speed_mps=_positive(read.number("max_speed_mps", MAX_SPEED_MPS), "max_speed_mps"),
                        seed=read.integer("seed", 0), **_watchdog(read, settings))
 
 

@@ -24,6 +24,10 @@ class WorldConfigError(ValueError):
     """A world configuration that cannot be simulated."""
 
 
+MAX_SPEED_MPS = 50.0
+"""Default divergence guard: a body speed above this ends the run as diverged [m/s]."""
+
+
 @dataclass(frozen=True)
 class SensorNoise:
     """Standard deviations of the white noise on one agent's measurements (0 = exact).
@@ -176,7 +180,7 @@ class WorldConfig:
     faults: tuple[FaultConfig, ...] = ()
     control_period_s: float = 0.01
     max_substep_s: float = MAX_SUBSTEP_S
-    max_speed_mps: float = 50.0
+    max_speed_mps: float = MAX_SPEED_MPS
     seed: int = 0
     command_timeout_s: float | None = None
     on_command_timeout: Literal["zero", "hold"] = "zero"
