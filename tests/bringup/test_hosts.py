@@ -234,9 +234,14 @@ def test_ctrl_c_while_the_network_is_built_is_held_until_it_is_complete_then_rem
         return real_ip(argv, check)
 
     monkeypatch.setattr(hosts, "_ip", ip_then_ctrl_c)
-    with pytest.raises(KeyboardInterrupt):
-        with hosts.emulated_network(plan):
-            pytest.fail("the body must not run after an interrupt")
+    # A background job (e.g. `make test &` from a script) inherits SIGINT ignored; Ctrl-C means the default.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with hosts.emulated_network(plan):
+                pytest.fail("the body must not run after an interrupt")
+    finally:
+        signal.signal(signal.SIGINT, previous)
     built = [argv for argv in commands if argv in plan.setup_commands()]
     assert built == plan.setup_commands()  # the build was completed, not cut short
     assert not set(plan.namespaces) & set(hosts.list_namespaces())
