@@ -103,7 +103,6 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     executor.add_node(node)
     logs = plan.run_dir / "logs"
     stops = scenario.agent_stops()
-    reported: set[str] = set()
     code = EXIT_OK
     try:
         if plan.bag is not None:
@@ -128,8 +127,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
                     report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault {STOP_AGENT})")
                     del stops[agent]
             for child, exit_code in group.unexpected_exits():
-                if child.name not in reported and child.name != "sim":
-                    reported.add(child.name)
+                if child.name != "sim":
                     if child.name.startswith("agent_"):
                         watch.announce_exit(int(child.name[len("agent_"):]), kill_signal_name(exit_code))
                     t = f"{latest[0]:.2f} s" if latest else "start"

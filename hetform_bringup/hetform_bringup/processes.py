@@ -35,6 +35,7 @@ class Child:
     niceness: int = 0
     expected_exit: bool = False  # set when the launcher stops it on purpose (a stop_agent fault)
     stopped_at: float | None = None
+    exit_reported: bool = False  # unexpected_exits() returned it already
     _log: object = field(default=None, repr=False)
 
     def start(self, env: dict[str, str]) -> None:
@@ -102,9 +103,12 @@ class ProcessGroup:
         child.signal(signal.SIGKILL)
 
     def unexpected_exits(self) -> list[tuple[Child, int]]:
-        """Children that ended on their own, with their exit codes."""
-        return [(c, code) for c in self.children.values()
-                if (code := c.poll()) is not None and not c.expected_exit]
+        """Children that ended on their own since the last call, with their exit codes: each once."""
+        ended = [(c, code) for c in self.children.values()
+                 if not c.exit_reported and (code := c.poll()) is not None and not c.expected_exit]
+        for child, _ in ended:
+            child.exit_reported = True
+        return ended
 
     def stop(self, names: Sequence[str], grace_s: float = 10.0) -> None:
         """Stop the named children together: SIGINT, then SIGTERM, then SIGKILL after grace periods."""

@@ -38,3 +38,11 @@ def test_stop_all_stops_a_running_child_with_sigint(tmp_path):
     assert child.poll() == 0
     assert "got SIGINT" in (tmp_path / "sleeper.log").read_text()
     assert group.alive_pids() == []
+
+
+def test_an_unexpected_exit_is_reported_once(tmp_path):
+    group = ProcessGroup({})
+    child = group.start("crasher", [sys.executable, "-c", "raise SystemExit(3)"], tmp_path / "crasher.log")
+    child.process.wait(timeout=30)
+    assert [(c.name, code) for c, code in group.unexpected_exits()] == [("crasher", 3)]
+    assert group.unexpected_exits() == []
