@@ -72,7 +72,7 @@ def _sample_rss(root: int, peaks: dict[str, float], stop: threading.Event) -> No
                                if line.startswith("VmRSS:"))
             except (OSError, StopIteration, ValueError):
                 continue
-            kind = "agent" if b"agent" in cmdline else "sim" if b"sim" in cmdline else None
+            kind = "agent" if b"hetform_agent.node" in cmdline else "sim" if b"hetform_sim.node" in cmdline else None
             if kind is not None:
                 peaks[kind] = max(peaks.get(kind, 0.0), rss_kib / 1024.0)
 

@@ -3,7 +3,8 @@
 Node ``controller`` in namespace ``/agent_<id>``. It subscribes to its own ``motion`` and, per
 neighbor j, only ``neighbors/agent_<j>/relative_pose`` and ``neighbors/agent_<j>/motion``
 (the leader, agent 0, to ``/agent_0/gnss`` instead; its one neighbor is the virtual reference
-of its ``path.*``); rclpy adds ``/clock`` (``use_sim_time`` is always true). Every step it
+of its ``path.*``). It has no clock subscription: every time it uses is a message stamp, so it
+runs with ``use_sim_time`` false (docs/realtime.md#agent-clock). Every step it
 publishes ``cmd`` (ControlInput) and ``status`` (FormationStatus) stamped with the sensor
 stamp t_k they answer. The maths is :class:`~hetform_agent.controller.FormationController`;
 this module only buffers inputs and converts at the edge.
@@ -106,7 +107,6 @@ class AgentNode(Node):
         items = parameter_overrides.items() if isinstance(parameter_overrides, Mapping) else \
             ((p.name, p) for p in parameter_overrides or ())
         overrides = [p for p in (_as_parameter(n, v, _override_type(n)) for n, v in items) if p is not None]
-        overrides.append(Parameter("use_sim_time", value=True))
         super().__init__(NODE_NAME, namespace=topics.agent_namespace(agent_id), context=context,
                          cli_args=cli_args, parameter_overrides=overrides)
         try:

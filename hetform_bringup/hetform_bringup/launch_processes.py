@@ -47,13 +47,22 @@ def _await_in_graph(node, executor, names: list[str]) -> None:
 
 
 def node_argv(kind: str, plan: RunPlan, agent_id: int | None = None) -> list[str]:
-    """The command line of one child: ``hetform node KIND`` with its parameter file (or bag and topics)."""
-    argv = [sys.executable, "-m", "hetform_bringup.cli", "node", kind, "--scenario", str(plan.scenario_path)]
+    """The command line of one child.
+
+    The agents and the simulator start as their packages' own entry points on their checked
+    parameter files (``python -m hetform_agent.node --ros-args -p id:=<i> --params-file F``):
+    ``hetform node`` would import the whole command line and load the scenario again, a third
+    of an agent's start-up CPU (docs/realtime.md#start-up). The recorder is ``hetform node
+    recorder`` with its bag and topics.
+    """
     if kind == "agent":
-        argv += ["--id", str(agent_id), "--params-file", str(plan.param_files[agent_node_name(agent_id)])]
-    elif kind == "sim":
-        argv += ["--params-file", str(plan.param_files[SIMULATOR_NODE])]
-    elif kind == "recorder":
+        return [sys.executable, "-m", "hetform_agent.node", "--ros-args", "-p", f"id:={agent_id}",
+                "--params-file", str(plan.param_files[agent_node_name(agent_id)])]
+    if kind == "sim":
+        return [sys.executable, "-m", "hetform_sim.node", "--ros-args",
+                "--params-file", str(plan.param_files[SIMULATOR_NODE])]
+    argv = [sys.executable, "-m", "hetform_bringup.cli", "node", kind, "--scenario", str(plan.scenario_path)]
+    if kind == "recorder":
         argv += ["--bag", str(plan.bag), "--run-dir", str(plan.run_dir)]
         for topic, type_name in plan.topics:
             argv += ["--topic", f"{topic}:{type_name}"]

@@ -110,7 +110,9 @@ def agent_parameters(scenario: Scenario, agent_id: int) -> dict[str, ParameterVa
         offsets_x = [n.offset.x for n in agent.neighbors]
         offsets_y = [n.offset.y for n in agent.neighbors]
     timing = scenario.timing
-    params: dict[str, Any] = {"use_sim_time": True, "id": agent_id,
+    # The agent keeps time by its input stamps: a /clock subscription would only cost it CPU
+    # every step (docs/realtime.md#agent-clock).
+    params: dict[str, Any] = {"use_sim_time": False, "id": agent_id,
                               "role": "leader" if agent_id == LEADER_ID else "follower"}
     params.update(_vehicle("", spec))
     params.update({"neighbors": neighbors, "weights": weights, "offsets_x": offsets_x,

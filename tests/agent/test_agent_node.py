@@ -70,8 +70,8 @@ def test_subscriptions_are_exactly_the_allowed_set(ros_context, executor):
     executor.add_node(observer)
     links = {f"/agent_6/neighbors/agent_{j}/{kind}" for j in (1, 5) for kind in ("relative_pose", "motion")}
     for agent_id, params, required in (
-            (6, follower_parameters(), {"/agent_6/motion", "/clock", *links}),
-            (0, leader_parameters(), {"/agent_0/motion", "/agent_0/gnss", "/clock"})):
+            (6, follower_parameters(), {"/agent_6/motion", *links}),
+            (0, leader_parameters(), {"/agent_0/motion", "/agent_0/gnss"})):
         executor.add_node(AgentNode(agent_id, parameter_overrides=params, context=ros_context))
 
         def names():
@@ -79,6 +79,17 @@ def test_subscriptions_are_exactly_the_allowed_set(ros_context, executor):
 
         assert wait_for(lambda: required <= names(), 10), names()
         assert names() - required <= {"/parameter_events"}, f"agent {agent_id} subscribes to {names() - required}"
+
+
+def test_use_sim_time_is_off_by_default_and_can_be_set(ros_context, executor):
+    """The agent keeps time by its input stamps, so it has no /clock subscription unless asked."""
+    observer = Node("observer", context=ros_context)
+    executor.add_node(observer)
+    node = AgentNode(6, parameter_overrides={**follower_parameters(), "use_sim_time": True}, context=ros_context)
+    executor.add_node(node)
+    assert node.get_parameter("use_sim_time").value is True
+    assert wait_for(lambda: "/clock" in {n for n, _ in observer.get_subscriber_names_and_types_by_node(
+        "controller", "/agent_6")}, 10)
 
 
 def test_lockstep_answers_each_stamp_exactly_once(ros_context, executor):

@@ -43,7 +43,7 @@ def _clock(ros_context, executor) -> list[float]:
 
 
 def _agent_pid(launcher_pid: int, agent_id: int) -> int | None:
-    found = [c for c in children(launcher_pid) if f"--id {agent_id} " in cmdline(c) + " "]
+    found = [c for c in children(launcher_pid) if f"id:={agent_id} " in cmdline(c)]
     return found[0] if found else None
 
 
@@ -157,7 +157,7 @@ def test_a_sigkilled_simulator_ends_the_run_with_an_error_and_a_readable_bag(tmp
     try:
         assert wait_for(lambda: seen and seen[-1] >= 1.0, 120), "not under way"
         pids = children(proc.pid)
-        sim = [p for p in pids if " node sim " in cmdline(p)]
+        sim = [p for p in pids if "hetform_sim.node" in cmdline(p)]
         assert len(sim) == 1
         os.kill(sim[0], signal.SIGKILL)
         killed = time.monotonic()

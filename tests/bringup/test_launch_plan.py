@@ -144,10 +144,10 @@ def test_node_argv_per_kind(tmp_path):
                     topics=["/sim/ground_truth"])
     base = [sys.executable, "-m", "hetform_bringup.cli", "node"]
     scenario = ["--scenario", str(plan.scenario_path)]
-    assert node_argv("agent", plan, 2) == base + ["agent"] + scenario + [
-        "--id", "2", "--params-file", str(plan.param_files[agent_node_name(2)])]
-    assert node_argv("sim", plan) == base + ["sim"] + scenario + [
-        "--params-file", str(plan.param_files[SIMULATOR_NODE])]
+    assert node_argv("agent", plan, 2) == [sys.executable, "-m", "hetform_agent.node", "--ros-args", "-p", "id:=2",
+                                           "--params-file", str(plan.param_files[agent_node_name(2)])]
+    assert node_argv("sim", plan) == [sys.executable, "-m", "hetform_sim.node", "--ros-args",
+                                      "--params-file", str(plan.param_files[SIMULATOR_NODE])]
     assert node_argv("recorder", plan) == base + ["recorder"] + scenario + [
         "--bag", str(plan.bag), "--run-dir", str(plan.run_dir),
         "--topic", "/sim/ground_truth:hetform_msgs/msg/GroundTruth"]

@@ -168,7 +168,7 @@ def test_graph_premise_holds_across_hosts_and_sigterm_removes_everything(tmp_pat
         assert graph.returncode == 0, graph.stderr[-2000:]
         seen = {int(k): set(v) for k, v in json.loads(graph.stdout.splitlines()[-1]).items()}
         for i, neighbors in EXAMPLE2_NEIGHBORS.items():
-            allowed = {f"/agent_{i}/motion", "/clock"} | {
+            allowed = {f"/agent_{i}/motion"} | {
                 f"/agent_{i}/neighbors/agent_{j}/{kind}" for j in neighbors for kind in ("relative_pose", "motion")}
             assert seen[i] == allowed, (i, seen[i] ^ allowed)
         pids = {letter: set(_netns_pids(netns)) for letter, (netns, _, _) in run.hosts.items()}
@@ -177,7 +177,8 @@ def test_graph_premise_holds_across_hosts_and_sigterm_removes_everything(tmp_pat
         assert len(children) == 6  # the simulator and five agents, each in its own host's namespace
         for pid in children:
             cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
-            host = "A" if b"sim" in cmdline else ("B" if int(cmdline[cmdline.index(b"--id") + 1]) <= 3 else "C")
+            host = "A" if b"hetform_sim.node" in cmdline else (
+                "B" if int(cmdline[cmdline.index(b"-p") + 1].removeprefix(b"id:=")) <= 3 else "C")
             assert pid in pids[host], (pid, host, cmdline)
         # FASTDDS_BUILTIN_TRANSPORTS=UDPv4 is honoured: no participant maps a Fast DDS shared-memory
         # segment (a single-host run's nodes each map several /dev/shm/fastrtps_* files).

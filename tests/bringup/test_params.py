@@ -102,7 +102,7 @@ def test_follower_parameters_of_example1_agent_6():
     params = P.agent_parameters(sc, 6)
     eq30 = {"m11": 1.317, "m22": 3.832, "m33": 0.926, "d11": 5.252, "d22": 14.138, "d33": 2.262,
             "alpha11": 1.51, "alpha22": 1.747, "alpha33": 1.592}
-    expected = {"use_sim_time": True, "id": 6, "role": "follower", "vehicle.kind": "vessel_diagonal",
+    expected = {"use_sim_time": False, "id": 6, "role": "follower", "vehicle.kind": "vessel_diagonal",
                 **{f"vehicle.{k}": v for k, v in eq30.items()},
                 "neighbors": [1, 5], "weights": [0.4, 0.6],
                 "gains.lambda": -1.0, "gains.k1": 3.0, "gains.k2": 3.0, "gains.c": 3.0, "gains.phi": 0.05,
@@ -123,7 +123,7 @@ def test_follower_parameters_of_example1_agent_6():
 def test_vehicle_leader_has_a_path_and_no_neighbor_topics():
     sc = S.load(S.resolve("example1_pentagram"))
     params = P.agent_parameters(sc, 0)
-    assert params["role"] == "leader" and params["id"] == 0 and params["use_sim_time"] is True
+    assert params["role"] == "leader" and params["id"] == 0 and params["use_sim_time"] is False
     # its one neighbor, the path's reference point, is computed on board: no link topics
     assert not {"neighbors", "weights", "offsets_x", "offsets_y"} & set(params)
     assert (params["path.type"], params["path.x"], params["path.y"]) == ("expression", "t", "0")

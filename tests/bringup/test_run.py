@@ -121,7 +121,7 @@ ALLOWED = {
 
 
 def test_live_graph_premise_then_ctrl_c_leaves_no_child(tmp_path, domain_id, ros_context, executor):
-    """No follower subscribes to anything but its own motion, its neighbors' links and /clock;
+    """No follower subscribes to anything but its own motion and its neighbors' links (no /clock either);
     Ctrl-C then stops every process and leaves a finalised bag whose counts match its messages."""
     from hetform_agent.topics import GROUND_TRUTH_TOPIC
     from hetform_msgs.msg import GroundTruth
@@ -141,9 +141,8 @@ def test_live_graph_premise_then_ctrl_c_leaves_no_child(tmp_path, domain_id, ros
 
         for i, allowed in ALLOWED.items():
             assert wait_for(lambda: allowed <= subscriptions(i), 30), subscriptions(i)
-            extra = subscriptions(i) - allowed - {"/clock", "/parameter_events"}
+            extra = subscriptions(i) - allowed - {"/parameter_events"}
             assert extra == set(), f"agent {i} subscribes to {extra}"
-            assert "/clock" in subscriptions(i)
         children = _children(proc.pid)
         assert len(children) >= 3 and all(process_exists(c) for c in children)
         assert wait_for(lambda: latest and latest[-1] >= 1, 60), "the run did not get under way"
@@ -175,7 +174,7 @@ def test_a_killed_agent_is_reported_and_the_others_continue(tmp_path, domain_id,
     proc = _launch(["quickstart", "--duration", "6"], tmp_path, domain_id)
     try:
         def agent_2() -> list[int]:
-            return [c for c in _children(proc.pid) if "--id 2 " in _cmdline(c) + " "]
+            return [c for c in _children(proc.pid) if "id:=2 " in _cmdline(c)]
 
         assert wait_for(lambda: agent_2() and latest and latest[-1] >= 2, 60), "the run did not get under way"
         os.kill(agent_2()[0], signal.SIGKILL)
