@@ -6,7 +6,7 @@ neighbor j, only ``neighbors/agent_<j>/relative_pose`` and ``neighbors/agent_<j>
 of its ``path.*``). It has no clock subscription: every time it uses is a message stamp, so it
 runs with ``use_sim_time`` false (docs/realtime.md#agent-clock). Every step it
 publishes ``cmd`` (ControlInput) and ``status`` (FormationStatus) stamped with the sensor
-stamp t_k they answer. The maths is :class:`~hetform_agent.controller.FormationController`;
+stamp t_k they answer, and that status also on ``mode`` when its mode changed. The maths is :class:`~hetform_agent.controller.FormationController`;
 this module only buffers inputs and converts at the edge.
 
 Its parameters and the agent they build are :mod:`~hetform_agent.agent_parameters`; which
@@ -130,6 +130,9 @@ class AgentNode(Node):
                                               event_callbacks=topics.NO_PUBLISHER_EVENTS)
         self._status_pub = self.create_publisher(FormationStatus, "status", topics.record_qos(),
                                                  event_callbacks=topics.NO_PUBLISHER_EVENTS)
+        self._mode_pub = self.create_publisher(FormationStatus, "mode", topics.record_qos(),
+                                               event_callbacks=topics.NO_PUBLISHER_EVENTS)
+        self._last_mode: int | None = None
         qos, quiet = topics.sensor_qos(setup.mode), topics.NO_SUBSCRIPTION_EVENTS
         for j in setup.neighbor_ids:
             self.create_subscription(RelativePose, topics.relative_pose_topic(agent_id, j),
@@ -251,7 +254,11 @@ class AgentNode(Node):
                 self._last_output = output
         cmd = control_input(self._id, inputs.stamp, output, self._vehicle.actuator_names)
         self._cmd_pub.publish(cmd)
-        self._status_pub.publish(formation_status(self._id, inputs.stamp, output, self.rejected_messages))
+        status = formation_status(self._id, inputs.stamp, output, self.rejected_messages)
+        self._status_pub.publish(status)
+        if status.mode != self._last_mode:
+            self._mode_pub.publish(status)
+            self._last_mode = status.mode
         self._answers[inputs.stamp] = cmd
         if len(self._answers) > _ANSWER_CACHE:
             del self._answers[next(iter(self._answers))]

@@ -11,7 +11,7 @@ QoS per topic, and why:
 - realtime: sensor and link topics are BEST_EFFORT / KEEP_LAST(5) (sensor data: a late sample
   is worth less than the next one, and a lost one is covered by link_timeout); commands are
   RELIABLE / KEEP_LAST(5) (a command is small and worth delivering).
-- `/sim/ground_truth`, `/agent_<i>/status` and progress topics: RELIABLE / KEEP_LAST(100) /
+- `/sim/ground_truth`, `/agent_<i>/status`, `/agent_<i>/mode` and progress topics: RELIABLE / KEEP_LAST(100) /
   TRANSIENT_LOCAL in both modes (for recording: nothing lost).
 - `/sim/markers`: RELIABLE / KEEP_LAST(1) / TRANSIENT_LOCAL, low rate (visualisation wants the
   newest, also when it joins late).
@@ -60,8 +60,15 @@ def cmd_topic(agent_id: int) -> str:
 
 
 def status_topic(agent_id: int) -> str:
-    """Agent ``id``'s own view of the formation (FormationStatus)."""
+    """Agent ``id``'s own view of the formation (FormationStatus), every step."""
     return f"{agent_namespace(agent_id)}/status"
+
+
+def mode_topic(agent_id: int) -> str:
+    """Agent ``id``'s mode changes: the FormationStatus of each step whose mode differs from the
+    step before (its first step included). A supervisor (the launcher's fault timeline) follows
+    the modes without taking every status."""
+    return f"{agent_namespace(agent_id)}/mode"
 
 
 GNSS_TOPIC = f"{agent_namespace(LEADER_ID)}/gnss"

@@ -1,8 +1,8 @@
 """Watching a run from the launcher: the ground-truth watch, the progress line and the summary.
 
 The watch (node ``/hetform/launcher``) is a lockstep participant like the recorder, so its
-summary misses no step; it also keeps the fault timeline (agent events, statuses) and announces
-the process exits the launcher sees.
+summary misses no step; it also keeps the fault timeline (agent events, the agents' mode
+changes) and announces the process exits the launcher sees.
 """
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import numpy as np
 
 from .launch_plan import LAUNCHER_PARTICIPANT, RunPlan
 from .report import SETTLING_THRESHOLD_M, settling_time
-from .timeline import AgentEventRecord, mode_periods, timeline_lines
+from .timeline import AgentEventRecord, change_periods, timeline_lines
 
 
 RUN_STATS_WAIT_S = 2.0
@@ -125,8 +125,8 @@ class GroundTruthWatch:
             self._events.append(AgentEventRecord(_stamp_s(msg.header.stamp), int(msg.id),
                                                  int(msg.event), msg.reason))
 
-    def on_status(self, agent_id: int, msg) -> None:
-        """Subscription callback of /agent_<i>/status: only the mode is kept (for the fault timeline)."""
+    def on_mode(self, agent_id: int, msg) -> None:
+        """Subscription callback of /agent_<i>/mode: the mode from this stamp on (for the fault timeline)."""
         t = _stamp_s(msg.header.stamp)
         with self._lock:
             stamps, modes = self._modes.setdefault(agent_id, ([], []))
@@ -136,12 +136,19 @@ class GroundTruthWatch:
 
     def timeline(self, dt: float) -> list[str]:
         """Every death, watchdog, HOLD and DEGRADED period so far (:mod:`hetform_bringup.timeline`)."""
+        from hetform_msgs.msg import AgentEvent
+
         from .report import mode_names
         with self._lock:
             events = sorted(self._events, key=lambda e: (e.t, e.agent))
-            modes = {i: (np.array(s), np.array(m)) for i, (s, m) in self._modes.items()}
+            changes = {i: (list(s), list(m)) for i, (s, m) in self._modes.items()}
             end = self._t[-1] if self._t else 0.0
-        return timeline_lines(events, mode_periods(modes, dt, mode_names()), end, dt)
+        deaths: dict[int, list[float]] = {}
+        for e in events:
+            if e.event in (AgentEvent.DIED, AgentEvent.EXITED):
+                deaths.setdefault(e.agent, []).append(e.t)
+        # A period reaching the last step lasts "to the end": one period past it, as from statuses.
+        return timeline_lines(events, change_periods(changes, deaths, end + dt, mode_names()), end, dt)
 
     @property
     def latest(self) -> tuple[float, float] | None:
@@ -226,9 +233,9 @@ def watch_node(context, watch: GroundTruthWatch, agent_ids: Sequence[int] = ()):
 
 
 def _watch_faults(node, watch: GroundTruthWatch, agent_ids: Sequence[int]) -> None:
-    """The watch's fault side: agent events and statuses in (the timeline), process exits out."""
+    """The watch's fault side: agent events and mode changes in (the timeline), process exits out."""
     from hetform_agent.topics import (AGENT_EVENTS_TOPIC, NODE_EXITS_TOPIC, NO_PUBLISHER_EVENTS,
-                                      NO_SUBSCRIPTION_EVENTS, record_qos, status_topic)
+                                      NO_SUBSCRIPTION_EVENTS, mode_topic, record_qos)
     from hetform_msgs.msg import AgentEvent, FormationStatus
 
     exits = node.create_publisher(AgentEvent, NODE_EXITS_TOPIC, record_qos(), event_callbacks=NO_PUBLISHER_EVENTS)
@@ -240,7 +247,7 @@ def _watch_faults(node, watch: GroundTruthWatch, agent_ids: Sequence[int]) -> No
     node.create_subscription(AgentEvent, AGENT_EVENTS_TOPIC, watch.on_agent_event, record_qos(),
                              event_callbacks=NO_SUBSCRIPTION_EVENTS)
     for i in agent_ids:
-        node.create_subscription(FormationStatus, status_topic(i), lambda msg, i=i: watch.on_status(i, msg),
+        node.create_subscription(FormationStatus, mode_topic(i), lambda msg, i=i: watch.on_mode(i, msg),
                                  record_qos(), event_callbacks=NO_SUBSCRIPTION_EVENTS)
 
 

@@ -53,7 +53,7 @@ from hetform_agent.common import ns_to_stamp
 from hetform_agent.topics import (AGENT_EVENTS_TOPIC, CLOCK_TOPIC, GNSS_TOPIC, GROUND_TRUTH_TOPIC, MARKERS_TOPIC,
                                   NO_SUBSCRIPTION_EVENTS, cmd_topic,
                                   motion_topic, neighbor_motion_topic, progress_topic, record_qos,
-                                  RUN_STATS_TOPIC, relative_pose_topic, status_topic)
+                                  RUN_STATS_TOPIC, mode_topic, relative_pose_topic, status_topic)
 from hetform_bringup.bag import DEFAULT_CHUNK_SIZE, BagError, BagWriter, QosSpec, header_stamp_ns
 from hetform_bringup.interfaces import InterfaceError, message_class, normalise_type
 
@@ -97,7 +97,7 @@ def graph_topics(node_ids: Iterable[int], edges: Iterable[tuple[int, int]], vehi
                  markers: bool = True) -> list[tuple[str, str]]:
     """Every topic of a run (docs/design.md#graph) with its type, in a stable order.
 
-    :param node_ids: agents that run a controller node (own motion, cmd, status).
+    :param node_ids: agents that run a controller node (own motion, cmd, status, mode).
     :param edges: (source j, target i) pairs: i's relative pose of j and j's motion as i hears it.
     :param vehicle_leader: the leader is a vehicle, so ``/agent_0/gnss`` exists.
     :param markers: the simulator publishes ``/sim/markers``.
@@ -110,7 +110,8 @@ def graph_topics(node_ids: Iterable[int], edges: Iterable[tuple[int, int]], vehi
     if vehicle_leader:
         topics.append((GNSS_TOPIC, _T["gnss"]))
     for i in node_ids:
-        topics += [(motion_topic(i), _T["motion"]), (cmd_topic(i), _T["cmd"]), (status_topic(i), _T["status"])]
+        topics += [(motion_topic(i), _T["motion"]), (cmd_topic(i), _T["cmd"]), (status_topic(i), _T["status"]),
+                   (mode_topic(i), _T["status"])]
     for j, i in edges:
         topics += [(relative_pose_topic(i, j), _T["pose"]), (neighbor_motion_topic(i, j), _T["motion"])]
     return topics

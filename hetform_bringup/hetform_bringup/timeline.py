@@ -2,13 +2,14 @@
 
 Pure functions of recorded data, shared by the launcher's summary and ``hetform report``
 (docs/faults.md): the simulator's ``/sim/agent_events`` (what it saw of each agent's node and
-actuators) and the agents' own ``/agent_<i>/status`` modes (what each controller did about it).
+actuators) and the agents' own modes (what each controller did about it): every
+``/agent_<i>/status`` in a recording, the mode changes ``/agent_<i>/mode`` in the live summary.
 No ROS here: callers turn messages into :class:`AgentEventRecord` and (stamps, modes) arrays.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Iterable, Mapping
+from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -62,6 +63,31 @@ def mode_periods(modes: Mapping[int, tuple[np.ndarray, np.ndarray]], dt: float, 
                 start, current = k, name
         if start is not None:
             periods.append(ModePeriod(agent, current, float(stamps[start]), float(stamps[-1]) + dt))
+    return sorted(periods, key=lambda p: (p.start_s, p.agent))
+
+
+def change_periods(changes: Mapping[int, tuple[Sequence[float], Sequence[int]]], ends: Mapping[int, Sequence[float]],
+                   end_s: float, names: Mapping[int, str], wanted: Iterable[str] = TIMELINE_MODES) -> list[ModePeriod]:
+    """The periods of the ``wanted`` modes from each agent's mode changes, in time order.
+
+    A period lasts from its change to the agent's next change, the agent's next death (its
+    statuses end with its node), or ``end_s``, whichever comes first.
+
+    :param changes: agent -> (stamps [s] ascending, the mode from then on).
+    :param ends: agent -> the times [s] it died or its process exited.
+    :param end_s: the run's last instant [s].
+    """
+    wanted = set(wanted)
+    periods = []
+    for agent, (stamps, values) in sorted(changes.items()):
+        deaths = sorted(ends.get(agent, ()))
+        for k, (t, value) in enumerate(zip(stamps, values)):
+            name = names.get(int(value), str(int(value)))
+            if name not in wanted:
+                continue
+            until = [float(stamps[k + 1])] if k + 1 < len(stamps) else []
+            until += [d for d in deaths if d >= t][:1]
+            periods.append(ModePeriod(agent, name, float(t), min(until, default=end_s)))
     return sorted(periods, key=lambda p: (p.start_s, p.agent))
 
 

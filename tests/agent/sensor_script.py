@@ -64,9 +64,12 @@ class SensorScript:
         self.statuses: dict[int, list[FormationStatus]] = defaultdict(list)
         self.cmd_log: list[ControlInput] = []
         self.status_log: list[FormationStatus] = []
+        self.mode_log: list[FormationStatus] = []
         self.node.create_subscription(ControlInput, topics.cmd_topic(agent_id), self._on_cmd,
                                       topics.command_qos(mode))
         self.node.create_subscription(FormationStatus, topics.status_topic(agent_id), self._on_status,
+                                      topics.record_qos())
+        self.node.create_subscription(FormationStatus, topics.mode_topic(agent_id), self.mode_log.append,
                                       topics.record_qos())
 
     def _on_cmd(self, msg: ControlInput) -> None:

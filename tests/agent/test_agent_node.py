@@ -224,6 +224,13 @@ def test_realtime_mode_commands_on_each_own_motion(ros_context, executor):
     first = degraded()[0]
     assert list(first.neighbors_used) == [1] and approx(first.weights_used, [1.0])
     assert approx(first.formation_error, [0.0, -0.5, 0.0])
+    # /mode carries the status of each step whose mode changed, the first included.
+    assert wait_for(lambda: script.mode_log and script.mode_log[-1].mode == DEGRADED, 5)
+    statuses = list(script.status_log)
+    changes = [s for k, s in enumerate(statuses) if k == 0 or s.mode != statuses[k - 1].mode]
+    assert [(s.header.stamp.nanosec, s.mode) for s in script.mode_log] == [
+        (s.header.stamp.nanosec, s.mode) for s in changes]
+    assert script.mode_log[0].mode != DEGRADED
 
 
 @pytest.mark.parametrize("changes, message", [

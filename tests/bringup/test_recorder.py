@@ -174,8 +174,8 @@ def test_graph_topics_follow_the_documented_graph():
     names = [t for t, _ in topics]
     assert names == [
         "/clock", "/sim/ground_truth", "/sim/run_stats", "/sim/agent_events", "/sim/markers",
-        "/agent_1/motion", "/agent_1/cmd", "/agent_1/status",
-        "/agent_2/motion", "/agent_2/cmd", "/agent_2/status",
+        "/agent_1/motion", "/agent_1/cmd", "/agent_1/status", "/agent_1/mode",
+        "/agent_2/motion", "/agent_2/cmd", "/agent_2/status", "/agent_2/mode",
         "/agent_1/neighbors/agent_0/relative_pose", "/agent_1/neighbors/agent_0/motion",
         "/agent_2/neighbors/agent_1/relative_pose", "/agent_2/neighbors/agent_1/motion"]
     assert dict(topics)["/agent_2/neighbors/agent_1/relative_pose"] == "hetform_msgs/msg/RelativePose"
