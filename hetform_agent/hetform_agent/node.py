@@ -4,10 +4,11 @@ Node ``controller`` in namespace ``/agent_<id>``. It subscribes to its own ``mot
 neighbor j, only ``neighbors/agent_<j>/relative_pose`` and ``neighbors/agent_<j>/motion``
 (the leader, agent 0, to ``/agent_0/gnss`` instead; its one neighbor is the virtual reference
 of its ``path.*``). It has no clock subscription: every time it uses is a message stamp, so it
-runs with ``use_sim_time`` false (docs/realtime.md#agent-clock). Every step it
-publishes ``cmd`` (ControlInput) and ``status`` (FormationStatus) stamped with the sensor
-stamp t_k they answer, and that status also on ``mode`` when its mode changed. The maths is :class:`~hetform_agent.controller.FormationController`;
-this module only buffers inputs and converts at the edge.
+runs with ``use_sim_time`` false (docs/realtime.md#agent-clock). Every step it publishes
+``cmd`` (ControlInput) and ``status`` (FormationStatus) stamped with the sensor stamp t_k they
+answer, and that status also on ``mode`` when its mode changed. The maths is
+:class:`~hetform_agent.controller.FormationController`; this module only buffers inputs and
+converts at the edge.
 
 Its parameters and the agent they build are :mod:`~hetform_agent.agent_parameters`; which
 inputs a step computes from is decided by an inbox (:mod:`~hetform_agent.inbox`). Lockstep:
