@@ -3,7 +3,6 @@ project(hetform_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
-find_package(geometry_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/BodyMotion.msg"
   "msg/RelativePose.msg"
@@ -13,7 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GroundTruth.msg"
   "msg/AgentEvent.msg"
   "msg/RunStats.msg"
-  DEPENDENCIES std_msgs geometry_msgs)
+  DEPENDENCIES std_msgs)
 ament_export_dependencies(rosidl_default_runtime)
 
 # The PyPI wheels' imported <pkg>__rosidl_generator_py targets carry the wheel build host's

@@ -50,8 +50,7 @@ def body_motion(msg: BodyMotion) -> Motion | None:
     :param msg: the message; its stamp becomes ``t`` [s].
     :returns: heading, body velocities and their derivatives, or None.
     """
-    v, a = msg.velocity, msg.acceleration
-    values = (msg.heading, v.linear.x, v.linear.y, v.angular.z, a.linear.x, a.linear.y, a.angular.z)
+    values = (msg.heading, msg.v_x, msg.v_y, msg.omega, msg.dv_x, msg.dv_y, msg.domega)
     if not _all_finite(values):
         return None
     return Motion(seconds(stamp_ns(msg.header.stamp)), *values)

@@ -63,9 +63,8 @@ def fill_motion(msg: BodyMotion, sample: Motion, stamp: Stamp) -> None:
     """
     set_stamp(msg.header.stamp, stamp)
     msg.heading = sample.heading
-    velocity, acceleration = msg.velocity, msg.acceleration
-    velocity.linear.x, velocity.linear.y, velocity.angular.z = sample.v_x, sample.v_y, sample.omega
-    acceleration.linear.x, acceleration.linear.y, acceleration.angular.z = sample.dv_x, sample.dv_y, sample.domega
+    msg.v_x, msg.v_y, msg.omega = sample.v_x, sample.v_y, sample.omega
+    msg.dv_x, msg.dv_y, msg.domega = sample.dv_x, sample.dv_y, sample.domega
 
 
 def relative_pose_message(observer_id: int, target_id: int) -> RelativePose:
@@ -121,8 +120,7 @@ def fill_ground_truth(msg: GroundTruth, truths: Sequence[VehicleTruth], stamp: S
     set_stamp(msg.header.stamp, stamp)
     for state, truth in zip(msg.vehicles, truths):
         state.x, state.y, state.theta = truth.x, truth.y, truth.theta
-        velocity = state.velocity
-        velocity.linear.x, velocity.linear.y, velocity.angular.z = truth.v_x, truth.v_y, truth.omega
+        state.v_x, state.v_y, state.omega = truth.v_x, truth.v_y, truth.omega
         state.actuators = truth.actuators
         state.formation_error[:] = truth.formation_error
 

@@ -16,9 +16,9 @@ from hetform_agent.motion import Motion, NeighborSample
 def motion_msg(**fields) -> BodyMotion:
     msg = BodyMotion(id=5, heading=fields.get("heading", 0.5))
     msg.header.stamp = time_msg(1_230_000_000)
-    msg.velocity.linear.x, msg.velocity.linear.y, msg.velocity.angular.z = 1.0, 2.0, 3.0
-    msg.acceleration.linear.x, msg.acceleration.linear.y = 4.0, 5.0
-    msg.acceleration.angular.z = fields.get("domega", 6.0)
+    msg.v_x, msg.v_y, msg.omega = 1.0, 2.0, 3.0
+    msg.dv_x, msg.dv_y = 4.0, 5.0
+    msg.domega = fields.get("domega", 6.0)
     return msg
 
 

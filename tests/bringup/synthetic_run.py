@@ -13,7 +13,6 @@ import os
 
 import pytest
 import rclpy
-from geometry_msgs.msg import Twist
 from rclpy.context import Context
 from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import Marker, MarkerArray
@@ -114,7 +113,7 @@ def ground_truth(k: int) -> GroundTruth:
     for i in (0, 1, 2):
         x, y, theta = pose(i, t)
         msg.vehicles.append(VehicleState(id=i, vehicle_type=KINDS[i], x=x, y=y, theta=theta,
-                                         velocity=Twist(), actuators=[0.1 * i, -0.1 * i] if i else [],
+                                         actuators=[0.1 * i, -0.1 * i] if i else [],
                                          formation_error=list(error(i, t))))
     return msg
 

@@ -9,7 +9,6 @@ import array
 import numpy as np
 import pytest
 import yaml
-from geometry_msgs.msg import Accel, Twist, Vector3
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.serialization import serialize_message
@@ -33,12 +32,12 @@ def _stamped(msg, k: int):
 
 def _samples(k: int) -> dict[str, object]:
     """One message of every hetform_msgs type (VehicleState inside GroundTruth and on its own)."""
-    twist = Twist(linear=Vector3(x=1.5 + k, y=-0.25), angular=Vector3(z=0.125))
-    state = VehicleState(id=k, vehicle_type="vessel_diagonal", x=-3.5, y=2.0 * k, theta=0.75, velocity=twist,
-                         actuators=[1.0, -2.0], formation_error=[0.1, -0.2, 0.3])
+    v_x, v_y, omega = 1.5 + k, -0.25, 0.125
+    state = VehicleState(id=k, vehicle_type="vessel_diagonal", x=-3.5, y=2.0 * k, theta=0.75, v_x=v_x, v_y=v_y,
+                         omega=omega, actuators=[1.0, -2.0], formation_error=[0.1, -0.2, 0.3])
     return {
-        "/agent_1/motion": _stamped(BodyMotion(id=1, heading=-0.5, velocity=twist,
-                                               acceleration=Accel(linear=Vector3(x=0.01)), links_up=[0, 4] * k), k),
+        "/agent_1/motion": _stamped(BodyMotion(id=1, heading=-0.5, v_x=v_x, v_y=v_y, omega=omega,
+                                               dv_x=0.01, links_up=[0, 4] * k), k),
         "/agent_1/neighbors/agent_0/relative_pose": _stamped(RelativePose(observer_id=1, target_id=0, dx=3.0,
                                                                           dy=-4.0, dtheta=3.14159), k),
         "/agent_1/cmd": _stamped(ControlInput(id=1, tau1=0.5, tau2=-1e-9, actuator_names=["tau_L", "tau_R"],

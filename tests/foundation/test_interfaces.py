@@ -22,7 +22,7 @@ def test_dependencies_are_appended_as_rosbag2_does():
     text = msg_definition("hetform_msgs/GroundTruth")
     sections = re.findall(r"^MSG: (\S+)$", text, flags=re.M)
     assert "hetform_msgs/VehicleState" in sections
-    assert "std_msgs/Header" in sections and "geometry_msgs/Twist" in sections
+    assert "std_msgs/Header" in sections and not any(s.startswith("geometry_msgs/") for s in sections)
     assert "builtin_interfaces/Time" in sections
     assert len(sections) == len(set(sections))
 

@@ -11,8 +11,8 @@ from hetform_msgs.msg import (BodyMotion, ControlInput, FormationStatus, GroundT
 def _body_motion():
     m = BodyMotion(id=3, heading=-1.25, links_up=[1, 5])
     m.header.stamp.sec, m.header.stamp.nanosec, m.header.frame_id = 12, 340_000_000, "agent_3/base_link"
-    m.velocity.linear.x, m.velocity.linear.y, m.velocity.angular.z = 1.5, -0.25, 0.75
-    m.acceleration.linear.x, m.acceleration.linear.y, m.acceleration.angular.z = 0.1, 0.2, -0.3
+    m.v_x, m.v_y, m.omega = 1.5, -0.25, 0.75
+    m.dv_x, m.dv_y, m.domega = 0.1, 0.2, -0.3
     return m
 
 
@@ -22,7 +22,7 @@ def _ground_truth():
     for i, kind in enumerate(["virtual", "vessel_diagonal", "diff_drive"]):
         state = VehicleState(id=i, vehicle_type=kind, x=float(i), y=-2.0 * i, theta=0.1 * i,
                              actuators=[0.5 * i, -0.5 * i], formation_error=[0.01, -0.02, 0.003])
-        state.velocity.linear.x = 1.0 + i
+        state.v_x = 1.0 + i
         truth.vehicles.append(state)
     return truth
 

@@ -188,7 +188,7 @@ class StandinRecorder(Node):
 def truth_key(msg: GroundTruth) -> tuple:
     """Every field of a ground truth as plain Python values, for exact comparison."""
     return (msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id, tuple(
-        (v.id, v.vehicle_type, v.x, v.y, v.theta, v.velocity.linear.x, v.velocity.linear.y, v.velocity.angular.z,
+        (v.id, v.vehicle_type, v.x, v.y, v.theta, v.v_x, v.v_y, v.omega,
          tuple(v.actuators), tuple(float(e) for e in v.formation_error)) for v in msg.vehicles))
 
 

@@ -36,9 +36,9 @@ def test_motion_and_relative_pose_carry_the_world_samples_in_body_frames():
     fill_motion(own, measurement.own[0], stamp)
     sample = measurement.own[0]
     assert own.header.frame_id == "agent_0/base_link" and (own.header.stamp.sec, own.header.stamp.nanosec) == stamp
-    assert (own.id, own.heading, own.velocity.linear.x, own.velocity.linear.y, own.velocity.angular.z) == (
+    assert (own.id, own.heading, own.v_x, own.v_y, own.omega) == (
         0, sample.heading, sample.v_x, sample.v_y, sample.omega)
-    assert (own.acceleration.linear.x, own.acceleration.linear.y, own.acceleration.angular.z) == (
+    assert (own.dv_x, own.dv_y, own.domega) == (
         sample.dv_x, sample.dv_y, sample.domega)
     link = measurement.links[(0, 1)]
     pose = relative_pose_message(1, 0)
@@ -61,7 +61,7 @@ def test_ground_truth_lists_every_vehicle_leader_first_with_its_error():
     truths = world.ground_truth()
     fill_ground_truth(msg, truths, stamp_of(world.t))
     assert tuple(msg.vehicles[1].actuators) == (0.5, -0.25) and tuple(msg.vehicles[0].actuators) == (0.0, 0.0)
-    assert msg.vehicles[1].x == truths[1].x and msg.vehicles[1].velocity.linear.x == truths[1].v_x
+    assert msg.vehicles[1].x == truths[1].x and msg.vehicles[1].v_x == truths[1].v_x
 
 
 def test_markers_show_followers_desired_positions():

@@ -260,7 +260,7 @@ def test_divergence_ends_the_run_after_its_last_ground_truth():
     assert match, outcome.message
     last = result.truths[-1]
     assert stamp_seconds(last.header.stamp) == pytest.approx(float(match.group(1)), abs=5e-4)
-    assert math.hypot(last.vehicles[0].velocity.linear.x, last.vehicles[0].velocity.linear.y) > 0.2
+    assert math.hypot(last.vehicles[0].v_x, last.vehicles[0].v_y) > 0.2
     assert result.sim.phase is Phase.DONE and result.sim.steps < 200
 
 
@@ -285,7 +285,7 @@ def test_virtual_leader_moves_along_its_path_and_broadcasts_its_motion():
         assert leader.theta == pytest.approx(math.atan2(math.cos(t), 1.0), abs=1e-12)
     for motion in unique_by_stamp(result.agents[1].links[("motion", 0)]).values():
         t = stamp_seconds(motion.header.stamp)
-        assert motion.id == 0 and motion.velocity.linear.x == pytest.approx(math.hypot(1.0, math.cos(t)), abs=1e-9)
+        assert motion.id == 0 and motion.v_x == pytest.approx(math.hypot(1.0, math.cos(t)), abs=1e-9)
 
 
 def _graph(context, params):
