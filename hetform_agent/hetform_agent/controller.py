@@ -43,7 +43,7 @@ import enum
 import math
 import numbers as numbers_abc
 from dataclasses import dataclass, fields
-from typing import Mapping, Protocol
+from typing import Mapping, NamedTuple, Protocol
 
 from .common import Vec2
 from .error_transform import error_z, psi
@@ -233,8 +233,7 @@ class ControllerConfig:
         return self.control_period_s if self.derivative_tau_s is None else self.derivative_tau_s
 
 
-@dataclass(frozen=True)
-class ControlOutput:
+class ControlOutput(NamedTuple):
     """One step's command and status (ControlInput and FormationStatus).
 
     tau1, tau2: generic inputs of model (1) actually commanded (after actuator limits);
@@ -243,7 +242,8 @@ class ControlOutput:
     neighbors_used / weights_used: the fusion's neighbors and renormalised weights;
     saturated: a limit clipped the command; rejected: samples rejected this step;
     thetabar, omegabar: the feasible trajectory (NaN in HOLD); neighbors_age_s: per neighbor
-    used, the step time minus its sample's stamp [s] (a delay or a hold).
+    used, the step time minus its sample's stamp [s] (a delay or a hold). A NamedTuple: the
+    controller builds one every step.
     """
 
     tau1: float

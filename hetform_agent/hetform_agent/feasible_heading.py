@@ -32,8 +32,7 @@ in the first-order cases, vbar, vbar') are evaluated with the new pbar', pbar''.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, NamedTuple
 
 from .common import Vec2
 from .filters import FilteredDerivative
@@ -58,12 +57,12 @@ class HeadingModelError(ValueError):
     """A vehicle model the feasible-heading ODE cannot handle."""
 
 
-@dataclass(frozen=True)
-class HeadingState:
+class HeadingState(NamedTuple):
     """The feasible trajectory at one sample.
 
     thetabar [rad], omegabar = thetabar' [rad/s], omegabar_dot [rad/s^2];
     vbar_x, vbar_y = R(thetabar)^T pbar' [m/s] and their time derivatives [m/s^2].
+    A NamedTuple: the ODE returns one every step.
     """
 
     thetabar: float

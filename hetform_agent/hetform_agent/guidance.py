@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from .common import Vec2
 from .feasible_heading import HeadingState, body_components
@@ -80,12 +81,12 @@ class LosGains:
                 raise GuidanceParameterError(f"los_{name} must be >= 0, got {getattr(self, name)!r}")
 
 
-@dataclass(frozen=True)
-class LosCorrection:
+class LosCorrection(NamedTuple):
     """One evaluation of the correction.
 
     c, c_dot: the world correction and its time derivative [m/s, m/s^2]; v_r = pbar' + c and
     a_r = pbar'' + c' drive ODE (7); e_n: the lateral error [m]; integrand: I' [m].
+    A NamedTuple: the guidance returns one every step.
     """
 
     c: Vec2

@@ -13,7 +13,6 @@ renormalised over the neighbors in use, so they sum to 1 after a link is lost.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Iterable, Mapping, NamedTuple, Sequence
 
 from .common import Vec2
@@ -39,13 +38,13 @@ class FusionTerm(NamedTuple):
     d_ddot: Vec2
 
 
-@dataclass(frozen=True)
-class Fusion:
+class Fusion(NamedTuple):
     """The fused desired motion of Eq. (6) and its derivatives as agent i sees it.
 
     e_b: R(theta_i)^T (p_i - pbar), the position error in i's body frame [m].
     pbar_dot, pbar_ddot: world-frame derivatives of pbar [m/s, m/s^2].
     neighbors, weights: the neighbors used and their renormalised weights (sum 1).
+    A NamedTuple, like :class:`FusionTerm`.
     """
 
     e_b: Vec2
@@ -129,15 +128,14 @@ def extrapolate(sample: NeighborSample, own: Motion) -> NeighborSample:
                motion.dv_x, motion.dv_y, motion.domega))
 
 
-@dataclass(frozen=True)
-class LinkUpdate:
+class LinkUpdate(NamedTuple):
     """The outcome of one step of link bookkeeping.
 
     samples: the neighbors in use, each extrapolated to the step time; held: those among them
     whose sample is not fresh this step; changed: the set in use differs from the last step's;
     rejected: samples rejected this step (non-finite, stale or out of order, unknown id);
     ages: per neighbor in use, the step time minus its sample's stamp [s] (the gap the
-    extrapolation bridges: a delay plus any hold).
+    extrapolation bridges: a delay plus any hold). A NamedTuple: the book returns one every step.
     """
 
     samples: dict[int, NeighborSample]
