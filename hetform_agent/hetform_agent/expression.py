@@ -35,6 +35,8 @@ from .expression_text import ExpressionError, affine_text, format_number, quoted
 from .expression_tree import ArrayFn, FloatFn, Node, compile_array, compile_float
 
 ArrayLike = Union[npt.ArrayLike, np.ndarray]
+EVALUATION_ERRORS = (ValueError, ZeroDivisionError, OverflowError)
+"""What :attr:`Expression.float_fn` raises outside the domain (math's own errors)."""
 
 
 @dataclass(frozen=True)
@@ -79,6 +81,12 @@ class Expression:
         return cls(constant_tree(value))
 
     @property
+    def float_fn(self) -> FloatFn:
+        """The bare scalar closure behind :meth:`value`, for hot loops: a float t only, and outside
+        the domain it raises one of :data:`EVALUATION_ERRORS` instead of an :class:`ExpressionError`."""
+        return self._float
+
+    @property
     def is_constant(self) -> bool:
         """True if the expression does not depend on t."""
         return not self._root.depends_on_t
@@ -99,7 +107,7 @@ class Expression:
         if isinstance(t, (float, int)):
             try:
                 return self._float(t)
-            except (ValueError, ZeroDivisionError, OverflowError) as err:
+            except EVALUATION_ERRORS as err:
                 raise ExpressionError(f"expression {quoted(self.text)} cannot be evaluated"
                                       f" at t={t!r}: {err}") from None
         times = np.asarray(t, dtype=float)
@@ -122,6 +130,6 @@ class Expression:
 
 
 __all__ = [
-    "MAX_DEPTH", "MAX_LENGTH", "ArrayLike", "Expression", "ExpressionError", "affine_text", "format_number",
-    "scaled_text", "shifted_text",
+    "EVALUATION_ERRORS", "MAX_DEPTH", "MAX_LENGTH", "ArrayLike", "Expression", "ExpressionError", "affine_text",
+    "format_number", "scaled_text", "shifted_text",
 ]

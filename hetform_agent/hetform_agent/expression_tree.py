@@ -224,6 +224,16 @@ class Call(Node):
             (arg,) = self.args
             if isinstance(arg, T):
                 return fn
+            affine = _affine_in_t(arg)
+            # sin(a*t + b) and the like (every rotating offset and its derivatives) in one closure,
+            # with the same operations in the same order as the nested ones.
+            if affine is not None:
+                a, op, b = affine
+                if op == "+":
+                    return lambda t: fn(a * t + b)
+                if op == "-":
+                    return lambda t: fn(a * t - b)
+                return lambda t: fn(a * t)
             f = compile_float(arg)
             return lambda t: fn(f(t))
         fa, fb = (compile_float(a) for a in self.args)
@@ -245,6 +255,26 @@ ZERO, ONE, TWO = Const(0.0), Const(1.0), Const(2.0)
 def _wrapped(node: Node, parenthesise: bool) -> str:
     text = node.text()
     return f"({text})" if parenthesise else text
+
+
+def _scale_of_t(node: Node) -> float | None:
+    """a if the node is ``a*t`` with a constant a, else None."""
+    if isinstance(node, Bin) and node.op == "*" and isinstance(node.right, T) and not node.left.depends_on_t:
+        return constant_value(node.left)
+    return None
+
+
+def _affine_in_t(node: Node) -> tuple[float, str, float] | None:
+    """(a, op, b) if the node is ``a*t + b`` or ``a*t - b`` (op '+' or '-'), (a, '', 0) if it is
+    ``a*t``, with constants a and b; else None."""
+    scale = _scale_of_t(node)
+    if scale is not None:
+        return scale, "", 0.0
+    if isinstance(node, Bin) and node.op in ("+", "-") and not node.right.depends_on_t:
+        scale = _scale_of_t(node.left)
+        if scale is not None:
+            return scale, node.op, constant_value(node.right)
+    return None
 
 
 def compile_float(node: Node) -> FloatFn:

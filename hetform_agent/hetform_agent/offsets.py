@@ -10,7 +10,8 @@ import math
 from dataclasses import dataclass, field
 
 from hetform_agent.common import Vec2
-from hetform_agent.expression import Expression, ExpressionError, affine_text, scaled_text
+from hetform_agent.expression import EVALUATION_ERRORS, Expression, ExpressionError, affine_text, scaled_text
+from hetform_agent.expression_tree import FloatFn
 
 
 @dataclass(frozen=True)
@@ -23,6 +24,7 @@ class Offset:
     _dy: Expression = field(init=False, repr=False, compare=False)
     _ddx: Expression = field(init=False, repr=False, compare=False)
     _ddy: Expression = field(init=False, repr=False, compare=False)
+    _fns: tuple[FloatFn, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         dx, dy = self.x.derivative(), self.y.derivative()
@@ -30,6 +32,11 @@ class Offset:
         object.__setattr__(self, "_dy", dy)
         object.__setattr__(self, "_ddx", dx.derivative())
         object.__setattr__(self, "_ddy", dy.derivative())
+        object.__setattr__(self, "_fns", tuple(e.float_fn for e in self._expressions))
+
+    @property
+    def _expressions(self) -> tuple[Expression, ...]:
+        return self.x, self.y, self._dx, self._dy, self._ddx, self._ddy
 
     @classmethod
     def from_strings(cls, x_text: str, y_text: str) -> Offset:
@@ -57,12 +64,15 @@ class Offset:
 
         :param t: time [s].
         :returns: ``(d, d_dot, d_ddot)``, each an (x, y) tuple of floats [m, m/s, m/s^2].
+        :raises ExpressionError: naming the component's text, if t is outside its domain.
         """
-        return (
-            (self.x.value(t), self.y.value(t)),
-            (self._dx.value(t), self._dy.value(t)),
-            (self._ddx.value(t), self._ddy.value(t)),
-        )
+        x, y, dx, dy, ddx, ddy = self._fns
+        try:
+            return (x(t), y(t)), (dx(t), dy(t)), (ddx(t), ddy(t))
+        except EVALUATION_ERRORS:
+            for expression in self._expressions:
+                expression.value(t)  # the first failing component raises its ExpressionError
+            raise
 
 
 def _parse_axis(axis: str, text: str) -> Expression:

@@ -216,3 +216,17 @@ def test_scalar_evaluation_is_fast():
     n = 20000
     seconds = min(timeit.repeat(lambda: expr.value(0.3), number=n, repeat=3)) / n
     assert seconds < 5e-6  # about 0.4 us measured; a loose bound for a loaded machine
+
+
+@pytest.mark.parametrize("text,f", [
+    ("sin(0.5*t - 0.0676)", lambda t: math.sin(0.5 * t - 0.0676)),
+    ("cos(0.5*t + 1.25)", lambda t: math.cos(0.5 * t + 1.25)),
+    ("sin(20*t)", lambda t: math.sin(20 * t)),
+    ("tanh(-2*t)", lambda t: math.tanh(-2 * t)),
+])
+def test_a_function_of_an_affine_argument_is_bit_identical_to_python(text, f):
+    # One closure evaluates fn(a*t + b); it must round exactly as the nested operations do.
+    expr = Expression.parse(text)
+    for t in TIMES + [1e-3, 123.456]:
+        assert expr.value(t) == f(t)
+        assert expr.float_fn(t) == f(t)

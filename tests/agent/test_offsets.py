@@ -84,3 +84,10 @@ def test_constant_offset_and_texts():
 def test_bad_text_names_the_axis():
     with pytest.raises(ExpressionError, match="^offset y: expression 'u': name 'u' is not allowed"):
         Offset.from_strings("t", "u")
+
+
+def test_a_component_outside_its_domain_names_its_text():
+    offset = Offset.from_strings("1", "log(t)")
+    assert offset.evaluate(1.0)[0] == (1.0, 0.0)
+    with pytest.raises(ExpressionError, match=r"^expression 'log\(t\)' cannot be evaluated at t=-1.0"):
+        offset.evaluate(-1.0)
