@@ -112,18 +112,21 @@ def run_scenario(scenario: Scenario, *, duration_s: float | None = None,
     truth0 = world.ground_truth()
     ids = np.array([v.id for v in truth0])
     kinds = tuple(v.vehicle_type for v in truth0)
-    t = np.empty(steps + 1)
-    pose = np.empty((steps + 1, len(ids), 3))
-    error = np.empty((steps + 1, len(ids), 3))
-    modes = {i: np.zeros(steps + 1, dtype=np.uint8) for i in controllers}
+    # Rows are collected in lists and become arrays once at the end: a numpy row assignment per
+    # step costs more than the row itself.
+    t: list[float] = []
+    pose: list[list[tuple[float, float, float]]] = []
+    error: list[list[tuple[float, float, float]]] = []
+    modes: dict[int, list[int]] = {i: [] for i in controllers}
     diverged = None
     start = time.perf_counter()
-    k = 0
     for k in range(steps + 1):
         truth = world.ground_truth()
-        t[k] = world.t
-        pose[k] = [(v.x, v.y, v.theta) for v in truth]
-        error[k] = [v.formation_error for v in truth]
+        t.append(world.t)
+        pose.append([(v.x, v.y, v.theta) for v in truth])
+        error.append([v.formation_error for v in truth])
+        for mode in modes.values():
+            mode.append(0)
         if k == steps:
             break
         m = world.measure()
@@ -147,6 +150,8 @@ def run_scenario(scenario: Scenario, *, duration_s: float | None = None,
                 raise
             diverged = str(err)
             break
-    end = k + 1
-    return RunResult(t[:end], ids, kinds, pose[:end], error[:end], {i: v[:end] for i, v in modes.items()},
-                     time.perf_counter() - start, diverged)
+    result = RunResult(np.array(t), ids, kinds, np.array(pose).reshape(len(t), len(ids), 3),
+                       np.array(error).reshape(len(t), len(ids), 3),
+                       {i: np.array(v, dtype=np.uint8) for i, v in modes.items()}, 0.0, diverged)
+    result.wall_s = time.perf_counter() - start
+    return result

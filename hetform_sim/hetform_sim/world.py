@@ -204,7 +204,7 @@ class _Link:
 
     def broken(self, t: float) -> bool:
         """True while a break is active: the edge is out of force."""
-        return any(f.active(t) for f in self.breaks)
+        return bool(self.breaks) and any(f.active(t) for f in self.breaks)
 
     def deliver(self, sample: NeighborSample, t: float) -> NeighborSample | None:
         """The sample this edge delivers at t, given the one taken now; None if nothing arrives."""
@@ -212,7 +212,7 @@ class _Link:
             self.history.append(sample)
         if self.broken(t):
             return None
-        steps = max((steps for f, steps in self.delays if f.active(t)), default=0)
+        steps = max((steps for f, steps in self.delays if f.active(t)), default=0) if self.delays else 0
         if steps:
             if steps >= len(self.history):
                 return None
@@ -258,6 +258,7 @@ class World:
         self._slot = {(link.source, link.target): slot
                       for links in self._incoming.values() for slot, link in enumerate(links)}
         """Index of each edge among its target's incoming edges (its place in the noise draw)."""
+        self._edge = {(link.source, link.target): link for link in self._links}
         self._measurement: Measurement | None = None
         self._divergence: Divergence | None = None
         self.rejected: dict[int, int] = {i: 0 for i in self._plants}
@@ -372,13 +373,13 @@ class World:
         """None if the command may reach the plant, else why not."""
         names = plant.vehicle.actuator_names
         try:
-            values = tuple(float(v) for v in command)
+            values = tuple(map(float, command))
         except (TypeError, ValueError):
             return CommandRejected(plant.id, t, (), f"not a sequence of numbers: {command!r}")
         reason = None
         if len(values) != len(names):
             reason = f"expected {len(names)} actuator values ({', '.join(names)}), got {len(values)}"
-        elif not all(math.isfinite(v) for v in values):
+        elif not all(map(math.isfinite, values)):
             reason = "not finite: " + ", ".join(f"{n} = {v}" for n, v in zip(names, values))
         else:
             for n, v, low, high in zip(names, values, plant.actuator_min or (-math.inf,) * 2,
@@ -430,7 +431,7 @@ class World:
         bound = self.config.max_speed_mps
         for plant in self._plants.values():
             state = plant.state
-            if not all(math.isfinite(v) for v in state) or math.hypot(state[3], state[4]) > bound:
+            if not all(map(math.isfinite, state)) or math.hypot(state[3], state[4]) > bound:
                 self._divergence = Divergence(f"diverged: agent {plant.id} at t = {self.t:.3f} s")
                 raise self._divergence
         return events
@@ -490,7 +491,7 @@ class World:
             c, s = math.cos(theta), math.sin(theta)
             world[plant.id] = (x, y, theta, c * v_x - s * v_y, s * v_x + c * v_y)
             truths[plant.id] = [plant.id, plant.vehicle.kind, x, y, theta, v_x, v_y, omega, plant.command]
-        links = {(link.source, link.target): link for link in self._links}
+        links = self._edge
         result = []
         for agent_id in sorted(truths):
             weights = self.weights_in_force(agent_id)
