@@ -66,6 +66,7 @@ class AccelerationLowPass:
         gain = h / (tau + h) if h > 0.0 else 0.0
         # Backward Euler of the tracking loop: with q = a_f + h j_f, a_f <- q + c (a - q).
         c = (2.0 * h / tau + (h / tau) ** 2) / (1.0 + 2.0 * h / tau + (h / tau) ** 2) if h > 0.0 else 0.0
+        keep, jerk_gain = 1.0 - c, h / tau ** 2
         state: dict[int, tuple[Vec2, Vec2, Vec2]] = {}
         out: dict[int, NeighborSample] = {}
         for j, sample in samples.items():
@@ -76,9 +77,9 @@ class AccelerationLowPass:
             else:
                 (fv_x, fv_y), (fa_x, fa_y), (fj_x, fj_y) = last
                 q_x, q_y = fa_x + h * fj_x, fa_y + h * fj_y
-                r_x, r_y = (1.0 - c) * (a_x - q_x), (1.0 - c) * (a_y - q_y)  # a - a_f after the update
+                r_x, r_y = keep * (a_x - q_x), keep * (a_y - q_y)  # a - a_f after the update
                 na_x, na_y = a_x - r_x, a_y - r_y
-                jerk = (fj_x + h / tau ** 2 * r_x, fj_y + h / tau ** 2 * r_y)
+                jerk = (fj_x + jerk_gain * r_x, fj_y + jerk_gain * r_y)
                 pv_x, pv_y = fv_x + 0.5 * h * (fa_x + na_x), fv_y + 0.5 * h * (fa_y + na_y)
                 v_x, v_y = pv_x + gain * (v_x - pv_x), pv_y + gain * (v_y - pv_y)
                 a_x, a_y = na_x, na_y

@@ -87,8 +87,10 @@ def body_components(thetabar: float, x: float, y: float) -> Vec2:
 
 
 def _clamp(value: float, bound: float) -> float:
-    """value limited to [-bound, bound]."""
-    return max(-bound, min(bound, value))
+    """value limited to [-bound, bound] (bound for a NaN value, as max(-bound, min(bound, value)))."""
+    # The comparisons of min() and max() written out: the builtins' call overhead dominated.
+    low = value if value < bound else bound
+    return low if low > -bound else -bound
 
 
 def omegabar_first_order(vehicle: Vehicle, thetabar: float, pbar_dot: Vec2, pbar_ddot: Vec2,

@@ -14,6 +14,7 @@ from hetform_agent.feasible_heading import (
     initial_thetabar,
     omegabar_first_order,
     omegabar_nonholonomic,
+    _clamp,
 )
 from hetform_agent.vehicles import VesselDiagonal, make_vehicle
 
@@ -215,3 +216,13 @@ def test_heading_corrector_holds_on_the_first_period_and_when_told_the_inputs_ju
     # From then on the corrector interpolates: a change of pbar'' now makes a difference.
     later = ((0.0, 1.5), (-0.9, 0.1))
     assert runs[0].advance(0.01, *later).thetabar != runs[1].advance(0.01, *later).thetabar
+
+
+def test_clamp_returns_what_max_of_min_returns():
+    # The written-out comparisons must pick the very same object, NaN and signed zeros included.
+    for bound in (0.0, 1.0, 10.0, math.inf):
+        for value in (-math.inf, -11.0, -10.0, -0.5, -0.0, 0.0, 0.5, 10.0, 11.0, math.inf, math.nan):
+            expected = max(-bound, min(bound, value))
+            got = _clamp(value, bound)
+            assert (math.isnan(got) and math.isnan(expected)) or (
+                got == expected and math.copysign(1.0, got) == math.copysign(1.0, expected))
