@@ -20,8 +20,21 @@ def rk4_step(derivative: StageDerivative, y: Sequence[float], h: float) -> tuple
     """
     half = 0.5 * h
     k1 = derivative(0, y)
-    k2 = derivative(1, [a + half * b for a, b in zip(y, k1)])
-    k3 = derivative(1, [a + half * b for a, b in zip(y, k2)])
-    k4 = derivative(2, [a + h * b for a, b in zip(y, k3)])
+    k2 = derivative(1, _stage(y, half, k1))
+    k3 = derivative(1, _stage(y, half, k2))
+    k4 = derivative(2, _stage(y, h, k3))
     w = h / 6.0
-    return tuple([a + w * (p + 2.0 * (q + r) + s) for a, p, q, r, s in zip(y, k1, k2, k3, k4)])
+    # Plain loops, not comprehensions: on the 1- to 6-element states a comprehension's own
+    # function call (Python 3.11) cost more than its arithmetic.
+    end = []
+    for a, p, q, r, s in zip(y, k1, k2, k3, k4):
+        end.append(a + w * (p + 2.0 * (q + r) + s))
+    return tuple(end)
+
+
+def _stage(y: Sequence[float], h: float, k: Sequence[float]) -> list[float]:
+    """y + h k, the state a stage evaluates the derivative at."""
+    out = []
+    for a, b in zip(y, k):
+        out.append(a + h * b)
+    return out
