@@ -226,6 +226,12 @@ class _Link:
         return sample
 
 
+def _renormalised(links: Sequence[_Link]) -> dict[int, float]:
+    """w_ij / sum of the links' w_ij, by source (Eq. (5)'s weights over the edges in force)."""
+    total = sum(link.weight for link in links)
+    return {link.source: link.weight / total for link in links}
+
+
 class World:
     """All plants, measurements, link faults, command guards and the ground truth (Eq. (5)).
 
@@ -259,6 +265,10 @@ class World:
                       for links in self._incoming.values() for slot, link in enumerate(links)}
         """Index of each edge among its target's incoming edges (its place in the noise draw)."""
         self._edge = {(link.source, link.target): link for link in self._links}
+        self._nominal_weights = {i: _renormalised(links) for i, links in self._incoming.items()
+                                 if not any(link.breaks for link in links)}
+        """The weights of every agent none of whose edges can break, computed once: they hold while
+        no vehicle is silenced."""
         self._measurement: Measurement | None = None
         self._divergence: Divergence | None = None
         self.rejected: dict[int, int] = {i: 0 for i in self._plants}
@@ -460,11 +470,15 @@ class World:
 
         :returns: source id -> weight, summing to 1; empty for the leader.
         """
+        return dict(self._weights_in_force(agent_id))
+
+    def _weights_in_force(self, agent_id: int) -> Mapping[int, float]:
+        if not self._silent and agent_id in self._nominal_weights:
+            return self._nominal_weights[agent_id]
         links = self._incoming.get(agent_id, [])
         t = self.t
-        live = [link for link in links if not link.broken(t) and link.source not in self._silent] or links
-        total = sum(link.weight for link in live)
-        return {link.source: link.weight / total for link in live}
+        return _renormalised([link for link in links if not link.broken(t) and link.source not in self._silent]
+                             or links)
 
     def ground_truth(self) -> list[VehicleTruth]:
         """Every vehicle's true state at the current instant, the leader first.
@@ -494,7 +508,7 @@ class World:
         links = self._edge
         result = []
         for agent_id in sorted(truths):
-            weights = self.weights_in_force(agent_id)
+            weights = self._weights_in_force(agent_id)
             if not weights:
                 error = (0.0, 0.0, 0.0)
             else:
