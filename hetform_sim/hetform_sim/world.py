@@ -473,6 +473,7 @@ class World:
         return dict(self._weights_in_force(agent_id))
 
     def _weights_in_force(self, agent_id: int) -> Mapping[int, float]:
+        """:meth:`weights_in_force`, possibly the shared precomputed dict (read it, never change it)."""
         if not self._silent and agent_id in self._nominal_weights:
             return self._nominal_weights[agent_id]
         links = self._incoming.get(agent_id, [])
