@@ -135,10 +135,10 @@ def step_traffic(scenario) -> dict[str, tuple[int, int]]:
     return {
         # /clock, ground truth, 2 per edge, GNSS, every own motion; every command back
         "simulator": (2 + 2 * edges + gnss + agents, agents),
-        # cmd + status out; /clock (use_sim_time), own motion, 2 per edge, GNSS in
-        "agents": (2 * agents, agents * 2 + 2 * edges + gnss),
-        # progress out; ground truth + every status in
-        "launcher": (1, 1 + agents),
+        # cmd + status out (mode only on a change); own motion, 2 per edge, GNSS in (no /clock)
+        "agents": (2 * agents, agents + 2 * edges + gnss),
+        # progress out; ground truth in (mode changes only when they happen)
+        "launcher": (1, 1),
     }
 
 

@@ -24,10 +24,19 @@ into ``metadata.yaml`` custom_data (``hetform.attachment.<name>``), together wit
 receive times of the first and last ground-truth message (``hetform.wall_start_ns``,
 ``hetform.wall_end_ns``) from which the report computes the real-time factor. SIGINT,
 SIGTERM and shutdown finalise the bag after taking what is still queued.
+
+Taking. The recorder process (:func:`recorder_main`) takes the recorded topics itself
+(:meth:`RecorderNode.take_pending`): one wait for all of them, then every ready topic drained.
+An executor dispatches each message on its own (a wait set rebuilt from every subscription and
+a Task per callback), which kept the recorder process at 100 % of a core, 90 us per message,
+and made it the bottleneck of a recorded run (docs/realtime.md#recording). The executor still
+runs the node's timers and anything else; in-process users spin the node on any executor as
+usual, and the same callbacks record either way.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import signal
 import sys
 import threading
@@ -67,6 +76,8 @@ DISCOVERY_PERIOD_S = 0.1
 DEFAULT_DISCOVERY_TIMEOUT_S = 15.0
 DRAIN_QUIET_S = 0.1
 DRAIN_MAX_S = 2.0
+TAKE_WAIT_S = 0.01
+"""Longest the recorder process waits for a recorded message before it runs its timers [s]."""
 SCENARIO_ATTACHMENT = "scenario.yaml"
 PARAMS_PREFIX = "params/"
 ATTACHMENT_KEY = "hetform.attachment."
@@ -214,10 +225,12 @@ class RecorderNode(Node):
         self._writer = writer
         self._lock = threading.Lock()
         self._use_sim_time = use_sim_time
+        self._clock = self.get_clock()
         self._discover_all = topics is None
         self._pending: dict[str, str | None] = {} if topics is None else dict(topics)
         self._requested = [] if topics is None else [t for t, _ in topics]
         self._recorded: dict[str, Subscription] = {}
+        self._wait_set = None  # take_pending's, rebuilt when a topic is added
         self._skipped: set[str] = set()  # types that are not installed: logged once
         self._progress_topic = progress_topic(NODE_NAME)
         self._progress_ns = 0
@@ -308,13 +321,46 @@ class RecorderNode(Node):
             msg_type, topic, self._callback(channel, topic == GROUND_TRUTH_TOPIC), subscription_qos(offered), raw=True,
             event_callbacks=NO_SUBSCRIPTION_EVENTS)
 
+    def take_pending(self, timeout_s: float) -> int | None:
+        """Record every message queued on the recorded topics, waiting up to ``timeout_s`` for one.
+
+        :returns: the messages recorded, or None when no topic is subscribed yet (nothing to wait on).
+        """
+        subscriptions = list(self._recorded.values())
+        if not subscriptions:
+            return None
+        if self._wait_set is None or self._wait_set[0] != len(subscriptions):
+            self._wait_set = (len(subscriptions), _rclpy.WaitSet(len(subscriptions), 0, 0, 0, 0, 0,
+                                                                 self.context.handle))
+        wait_set = self._wait_set[1]
+        taken = 0
+        with contextlib.ExitStack() as handles:
+            wait_set.clear_entities()
+            for subscription in subscriptions:
+                handles.enter_context(subscription.handle)
+                wait_set.add_subscription(subscription.handle)
+            wait_set.wait(int(timeout_s * 1e9))
+            ready = set(wait_set.get_ready_entities("subscription"))
+            for subscription in subscriptions:
+                if subscription.handle.pointer in ready:
+                    while (taken_message := subscription.handle.take_message(subscription.msg_type, True)) is not None:
+                        subscription.callback(*taken_message)
+                        taken += 1
+        return taken
+
     def _callback(self, channel: int, ground_truth: bool) -> Callable[[bytes, dict], None]:
         def on_message(data: bytes, info: dict) -> None:
             self._record(channel, data, info, ground_truth)
         return on_message
 
     def _record(self, channel: int, data: bytes, info: dict, ground_truth: bool) -> None:
-        log_ns = self.get_clock().now().nanoseconds if self._use_sim_time else info["received_timestamp"]
+        if self._use_sim_time:
+            # The clock's integer nanoseconds: Clock.now() builds a Time, a fifth of the recorder's CPU.
+            clock = self._clock.handle
+            with clock:
+                log_ns = clock.get_now().nanoseconds
+        else:
+            log_ns = info["received_timestamp"]
         with self._lock:
             if self._writer.finished:
                 return
@@ -449,7 +495,10 @@ def recorder_main(argv: Sequence[str] | None = None) -> int:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while not stop.is_set():
-            executor.spin_once(timeout_sec=0.1)
+            if node.take_pending(TAKE_WAIT_S) is None:
+                executor.spin_once(timeout_sec=TAKE_WAIT_S)
+            else:
+                executor.spin_once(timeout_sec=0.0)  # the timers; the topics were just drained
         drain(executor, node)
         node.finish()
         print(format_summary(node.bag_path, node.summary()), flush=True)
@@ -466,7 +515,8 @@ def drain(executor: SingleThreadedExecutor, node: RecorderNode) -> None:
     quiet_since = time.monotonic()
     while time.monotonic() < end and time.monotonic() - quiet_since < DRAIN_QUIET_S:
         before = node.received
-        executor.spin_once(timeout_sec=0.02)
+        if node.take_pending(0.02) is None:
+            executor.spin_once(timeout_sec=0.02)
         if node.received != before:
             quiet_since = time.monotonic()
 
