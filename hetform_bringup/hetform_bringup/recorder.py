@@ -36,7 +36,6 @@ usual, and the same callbacks record either way.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import signal
 import sys
 import threading
@@ -326,26 +325,24 @@ class RecorderNode(Node):
 
         :returns: the messages recorded, or None when no topic is subscribed yet (nothing to wait on).
         """
-        subscriptions = list(self._recorded.values())
-        if not subscriptions:
+        if not self._recorded:
             return None
-        if self._wait_set is None or self._wait_set[0] != len(subscriptions):
-            self._wait_set = (len(subscriptions), _rclpy.WaitSet(len(subscriptions), 0, 0, 0, 0, 0,
-                                                                 self.context.handle))
-        wait_set = self._wait_set[1]
+        if self._wait_set is None or len(self._wait_set[1]) != len(self._recorded):
+            # Rebuilt only when a topic is added: the per-call work is one C call per topic.
+            by_pointer = {s.handle.pointer: s for s in self._recorded.values()}
+            self._wait_set = (_rclpy.WaitSet(len(by_pointer), 0, 0, 0, 0, 0, self.context.handle), by_pointer)
+        wait_set, by_pointer = self._wait_set
+        wait_set.clear_entities()
+        for subscription in by_pointer.values():
+            wait_set.add_subscription(subscription.handle)
+        wait_set.wait(int(timeout_s * 1e9))
         taken = 0
-        with contextlib.ExitStack() as handles:
-            wait_set.clear_entities()
-            for subscription in subscriptions:
-                handles.enter_context(subscription.handle)
-                wait_set.add_subscription(subscription.handle)
-            wait_set.wait(int(timeout_s * 1e9))
-            ready = set(wait_set.get_ready_entities("subscription"))
-            for subscription in subscriptions:
-                if subscription.handle.pointer in ready:
-                    while (taken_message := subscription.handle.take_message(subscription.msg_type, True)) is not None:
-                        subscription.callback(*taken_message)
-                        taken += 1
+        for pointer in wait_set.get_ready_entities("subscription"):
+            subscription = by_pointer[pointer]
+            with subscription.handle:
+                while (taken_message := subscription.handle.take_message(subscription.msg_type, True)) is not None:
+                    subscription.callback(*taken_message)
+                    taken += 1
         return taken
 
     def _callback(self, channel: int, ground_truth: bool) -> Callable[[bytes, dict], None]:
