@@ -605,23 +605,20 @@ class SimulatorNode(Node):
         self.phase = Phase.RUNNING
         self._run_started_at = now
         self._start_ns = time.monotonic_ns()
-        if not self._lockstep:
-            # Step 0's sample goes out first and the schedule starts when it is out: Fast DDS's
-            # first writes to a run's readers took 9 ms, or 340 ms in about one run of three,
-            # which made step 1 late by that much (docs/realtime.md#start).
-            self._publish_sample(final=False)
-            self._start_ns = time.monotonic_ns()
-            # The timer's phase is taken when it is created, just after start: tick k is never
-            # before step k's deadline, so it always finds that step due.
-            period_ns = round(self._period_ns)
-            self._deadlines = Deadlines(period_ns, self._start_ns, round(DEFAULT_TOLERANCE_PERIODS * period_ns))
-            self._realtime_timer = self.create_timer(self.settings.control_period_s, self._on_realtime_tick,
-                                                     clock=self._steady)
-            return
         self._publish_sample(final=False)
         if self._lockstep:
             self._answers.open(now)
             self._try_advance()
+            return
+        # Realtime: the schedule starts once step 0's sample is out. Fast DDS's first writes to
+        # a run's readers took 9 ms, or 340 ms in about one run of three, which made step 1 late
+        # by that much (docs/realtime.md#start). The timer's phase is taken when it is created,
+        # just after: tick k is never before step k's deadline, so it always finds that step due.
+        self._start_ns = time.monotonic_ns()
+        period_ns = round(self._period_ns)
+        self._deadlines = Deadlines(period_ns, self._start_ns, round(DEFAULT_TOLERANCE_PERIODS * period_ns))
+        self._realtime_timer = self.create_timer(self.settings.control_period_s, self._on_realtime_tick,
+                                                 clock=self._steady)
 
     def _finish(self, outcome: RunOutcome) -> None:
         """The last ground truth is out: wait for the participants to report it, then complete."""
