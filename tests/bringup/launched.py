@@ -1,10 +1,14 @@
-"""`hetform run` as a child process, and the processes it starts (from /proc)."""
+"""`hetform run` as a child process, the processes it starts (from /proc), and what its bag holds."""
 from __future__ import annotations
 
 import os
 import subprocess
 import sys
 from pathlib import Path
+
+from rclpy.serialization import deserialize_message
+
+from hetform_bringup.bag_reader import BagReader
 
 
 def launch(args: list[str], tmp_path: Path, domain_id: int) -> subprocess.Popen:
@@ -39,3 +43,18 @@ def cmdline(pid: int) -> str:
         return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
     except OSError:
         return ""
+
+
+def command_stamps(bag: Path, agent_id: int) -> tuple[int, list[int]]:
+    """(messages recorded on /agent_<id>/cmd, the distinct stamps they answer, in order) [ns].
+
+    An agent answers a step again when the simulator re-sends it unanswered (every
+    ``resend_s`` of wall time, docs/design.md#lockstep), so a slow machine records some
+    commands twice: the stamps, not the count, say whether every step was answered.
+    """
+    from hetform_msgs.msg import ControlInput
+
+    with BagReader(bag) as reader:
+        stamps = [deserialize_message(m.data, ControlInput).header.stamp
+                  for m in reader.messages([f"/agent_{agent_id}/cmd"])]
+    return len(stamps), list(dict.fromkeys(s.sec * 10**9 + s.nanosec for s in stamps))

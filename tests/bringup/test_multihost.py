@@ -111,7 +111,7 @@ def test_example2_lockstep_over_three_hosts_records_bit_identical_bags(tmp_path,
     assert {k: v[2] for k, v in run.hosts.items()} == {
         "A": ["sim", "recorder", "launcher"], "B": ["agent_1", "agent_2", "agent_3"], "C": ["agent_4", "agent_5"]}
     one, three = _bag_bytes(tmp_path / "one" / "bag"), _bag_bytes(tmp_path / "three" / "bag")
-    assert len(one["/sim/ground_truth"]) == 301 and len(one["/agent_3/cmd"]) == 300
+    assert len(one["/sim/ground_truth"]) == 301 and len(dict.fromkeys(one["/agent_3/cmd"])) == 300
     assert three["/sim/ground_truth"] == one["/sim/ground_truth"]
     # Every other topic carries the same messages too; how often the simulator re-sends a step
     # that is still open (and an agent its cached answer) depends on timing, so re-sends, which

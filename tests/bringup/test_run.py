@@ -24,7 +24,7 @@ from hetform_bringup.report import load_run
 from hetform_bringup.plain_loop import run_scenario
 from hetform_bringup.scenario import load, resolve
 from hetform_bringup.testing import wait_for
-from launched import children as _children, cmdline as _cmdline, launch as _launch
+from launched import children as _children, cmdline as _cmdline, command_stamps, launch as _launch
 
 pytestmark = [pytest.mark.timeout(300), pytest.mark.slow]
 
@@ -92,7 +92,9 @@ def test_quickstart_process_per_node(tmp_path, domain_id):
     assert len(t) == 1201 and rms[0] > 0.5 and rms[t >= 10.0].max() < 0.01
     counts = {m.group(2): int(m.group(1)) for m in re.finditer(r"^\s+(\d+)\s+(/\S+)$", out, re.M)}
     assert counts["/sim/ground_truth"] == 1201
-    assert counts["/agent_1/cmd"] == counts["/agent_2/cmd"] == 1200  # one answer per step, none lost
+    for agent_id in (1, 2):  # one answer per step, none lost (re-sent steps are answered again)
+        recorded, stamps = command_stamps(tmp_path / "run" / "bag", agent_id)
+        assert stamps == [k * 10_000_000 for k in range(1200)] and counts[f"/agent_{agent_id}/cmd"] == recorded
     # Process per node gives the ROS-free loop's numbers, guidance included.
     plain = run_scenario(load(resolve("quickstart")))
     np.testing.assert_allclose(plain.formation_error, load_run(tmp_path / "run" / "bag").error, rtol=0, atol=1e-9)
@@ -185,8 +187,10 @@ def test_a_killed_agent_is_reported_and_the_others_continue(tmp_path, domain_id,
     assert proc.returncode == 4, out
     assert re.search(r"error: agent_2 died \(killed by SIGKILL\) at t = [\d.]+ s", out), out
     counts = {m.group(2): int(m.group(1)) for m in re.finditer(r"^\s+(\d+)\s+(/\S+)$", out, re.M)}
-    assert counts["/agent_1/cmd"] == 600 and counts["/sim/ground_truth"] == 601  # the others went on
-    assert 200 <= counts["/agent_2/cmd"] < 600
+    assert counts["/sim/ground_truth"] == 601  # the others went on
+    recorded, stamps = command_stamps(tmp_path / "run" / "bag", 1)
+    assert stamps == [k * 10_000_000 for k in range(600)] and counts["/agent_1/cmd"] == recorded
+    assert 200 <= len(command_stamps(tmp_path / "run" / "bag", 2)[1]) < 600
 
 
 def test_bad_scenario_is_one_line_per_problem_and_exit_1(tmp_path, capfd):
