@@ -23,6 +23,7 @@ from hetform_bringup.latency import LatencyStats, bag_latencies
 from hetform_bringup.processes import process_exists
 from hetform_bringup.scenario import resolve
 from hetform_bringup.testing import wait_for
+from launched import command_stamps
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(400),
               pytest.mark.skipif(hosts.unavailable_reason() is not None, reason=hosts.unavailable_reason() or "")]
@@ -226,8 +227,11 @@ def test_killing_host_c_is_handled_like_agent_deaths(tmp_path, domain_id):
     for agent in (4, 5):
         assert re.search(rf"agent[_ ]{agent} died", out), out
     counts = _counts(out)
-    assert counts["/sim/ground_truth"] == 501 and counts["/agent_1/cmd"] == counts["/agent_3/cmd"] == 500
-    assert 150 <= counts["/agent_4/cmd"] < 500
+    assert counts["/sim/ground_truth"] == 501
+    for agent_id in (1, 3):
+        recorded, stamps = command_stamps(tmp_path / "run" / "bag", agent_id)
+        assert stamps == [k * 10_000_000 for k in range(500)] and counts[f"/agent_{agent_id}/cmd"] == recorded
+    assert 150 <= len(command_stamps(tmp_path / "run" / "bag", 4)[1]) < 500
 
 
 def test_a_sigkilled_launcher_leaves_no_process_and_its_namespaces_go_at_the_next_start(tmp_path, domain_id):
