@@ -70,7 +70,8 @@ def node_argv(kind: str, plan: RunPlan, agent_id: int | None = None) -> list[str
 
 
 def child_env(plan: RunPlan) -> dict[str, str]:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(plan.domain_id), PYTHONUNBUFFERED="1")
+    # PYTHONFAULTHANDLER: a crash (or ProcessGroup.dump_silent's abort) leaves the Python stacks in the log.
+    env = dict(os.environ, ROS_DOMAIN_ID=str(plan.domain_id), PYTHONUNBUFFERED="1", PYTHONFAULTHANDLER="1")
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     return env
 
@@ -154,6 +155,13 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
             reason = sim.last_log_line() or kill_signal_name(sim_code)
             code = EXIT_DIVERGED if sim_code == EXIT_DIVERGED else EXIT_FAILED
             report(f"error: simulator ended with {kill_signal_name(sim_code)}: {reason}")
+            gate_s = scenario.timing.startup_timeout_s
+            if watch.latest is None and time.monotonic() - sim.started_at >= gate_s:
+                # The start gate timed out: a node that never wrote a line is stuck in its start
+                # (one that came up has its own log to read).
+                for child in group.dump_silent([n for n in group.children if n != "sim"], 0.5 * gate_s):
+                    report(f"  {child.name} (pid {child.pid}) never wrote a line: its Python stacks are in"
+                           f" {child.log_path}")
     except _Interrupted:
         code = EXIT_INTERRUPTED
         report(f"interrupted ({signal.Signals(interrupted[0]).name}): stopping every node")

@@ -172,6 +172,7 @@ def simulator_parameters(scenario: Scenario, participants: Sequence[str] | None 
         "agent_timeout_s": float(timing.agent_timeout_s),
         "command_timeout_s": float(timing.command_timeout_s),
         "on_command_timeout": timing.on_command_timeout,
+        "startup_timeout_s": float(timing.startup_timeout_s),
         "max_speed_mps": float(scenario.simulation.max_speed_mps),
         "markers_rate_hz": float(scenario.simulation.markers_rate_hz),
         "participants": [str(p) for p in participants],

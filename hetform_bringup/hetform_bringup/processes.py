@@ -2,12 +2,14 @@
 
 Every child gets ``PR_SET_PDEATHSIG`` = SIGTERM, so even a SIGKILLed launcher leaves no orphan;
 on a normal stop the children get SIGINT (rclpy's clean shutdown, bags finalised), then
-SIGTERM and SIGKILL after grace periods.
+SIGTERM and SIGKILL after grace periods. A child stuck before it wrote anything can have its
+Python stacks written into its log (:meth:`ProcessGroup.dump_silent`).
 """
 from __future__ import annotations
 
 import ctypes
 import os
+import resource
 import signal
 import subprocess
 import time
@@ -36,11 +38,13 @@ class Child:
     expected_exit: bool = False  # set when the launcher stops it on purpose (a stop_agent fault)
     stopped_at: float | None = None
     exit_reported: bool = False  # unexpected_exits() returned it already
+    started_at: float = 0.0  # time.monotonic() of the start
     _log: object = field(default=None, repr=False)
 
     def start(self, env: dict[str, str]) -> None:
         """Start the process, its stdout and stderr going to ``log_path``."""
         self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed in close_log()
+        self.started_at = time.monotonic()
         niceness = self.niceness
 
         def prepare() -> None:
@@ -140,6 +144,32 @@ class ProcessGroup:
             child.process.wait(timeout=timeout_s)
         except subprocess.TimeoutExpired:
             pass
+
+    def dump_silent(self, names: Sequence[str], min_age_s: float, wait_s: float = 2.0) -> list[Child]:
+        """Abort the named children that have run ``min_age_s`` and written nothing, stacks first.
+
+        With ``PYTHONFAULTHANDLER`` set (the launcher's ``child_env``), Python answers SIGABRT by
+        writing the stack of every thread to stderr, which is the child's log: where a process
+        that never came up is stuck (an import, ``rclpy.init``, the DDS participant). Its core
+        dump is switched off first (a stuck node is not worth a core file in the user's directory).
+
+        :param min_age_s: younger children may still be importing: they are left alone [s].
+        :returns: the children aborted, once each has ended or ``wait_s`` has passed.
+        """
+        now = time.monotonic()
+        silent = [c for n in names if (c := self.children.get(n)) is not None and c.poll() is None
+                  and now - c.started_at >= min_age_s and not c.last_log_line()]
+        for child in silent:
+            child.expected_exit = True
+            try:
+                resource.prlimit(child.pid, resource.RLIMIT_CORE, (0, 0))
+            except OSError:
+                pass  # gone meanwhile, or not ours to limit: the abort below still tells its stack
+            child.signal(signal.SIGABRT)
+        end = time.monotonic() + wait_s
+        for child in silent:
+            self._wait(child, max(0.0, end - time.monotonic()))
+        return silent
 
     def alive_pids(self) -> list[int]:
         """Pids of children still running."""

@@ -26,7 +26,7 @@ from hetform_agent.vehicles import VEHICLE_KINDS, VehicleParameterError, make_ve
 from hetform_sim.world_config import COMMAND_TIMEOUT_ACTIONS, MAX_SPEED_MPS, NOISE_PRESETS, SensorNoise
 
 from .scenario_model import (
-    Agent, Bounds, CURRENT_KEY, ControllerSpec, DEFAULT_AGENT_TIMEOUT_S,
+    Agent, Bounds, CURRENT_KEY, ControllerSpec, DEFAULT_AGENT_TIMEOUT_S, DEFAULT_STARTUP_TIMEOUT_S,
     DEFAULT_CONTROL_RATE_HZ, DEFAULT_GAINS, DEFAULT_MAX_SUBSTEP_S, DEFAULT_OMEGA_MAX_RAD_S, DISTURBANCE_KEYS,
     Disturbance, FAULT_TYPES, Fault, GAIN_KEYS, Gains, Leader, NOISE_KEYS, Neighbor,
     OffsetSpec, PATH_TYPES, PathSpec, Pattern, Pose, Record, STOP_AGENT, Scenario, Simulation, Timing,
@@ -97,7 +97,7 @@ class SectionParser(Reader):
     def timing(self, value: object) -> Timing | None:
         m = self.mapping(value, "timing", required=("duration_s",), optional=(
             "control_rate_hz", "mode", "link_timeout_s", "max_substep_s", "agent_timeout_s", "command_timeout_s",
-            "on_command_timeout"))
+            "on_command_timeout", "startup_timeout_s"))
         if m is None:
             return None
         duration = self.number(m["duration_s"], "timing.duration_s", positive=True) if "duration_s" in m else None
@@ -112,10 +112,12 @@ class SectionParser(Reader):
                                                COMMAND_TIMEOUT_PERIODS / rate, positive=True)
         on_timeout = self.string(m.get("on_command_timeout", "zero"), "timing.on_command_timeout",
                                  COMMAND_TIMEOUT_ACTIONS) or "zero"
+        startup_timeout = self.optional_number(m, "startup_timeout_s", "timing", DEFAULT_STARTUP_TIMEOUT_S,
+                                               positive=True)
         if duration is None:
             return None
         return Timing(duration, rate, mode, link_timeout, substep, agent_timeout,  # type: ignore[arg-type]
-                      command_timeout, on_timeout)
+                      command_timeout, on_timeout, startup_timeout)
 
     def vehicles(self, value: object) -> dict[str, VehicleSpec] | None:
         if not isinstance(value, dict) or not value:

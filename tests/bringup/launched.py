@@ -11,9 +11,9 @@ from rclpy.serialization import deserialize_message
 from hetform_bringup.bag_reader import BagReader
 
 
-def launch(args: list[str], tmp_path: Path, domain_id: int) -> subprocess.Popen:
-    """`hetform run ARGS` in its own domain, run folder tmp_path/run, output piped (text)."""
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
+def launch(args: list[str], tmp_path: Path, domain_id: int, env: dict[str, str] | None = None) -> subprocess.Popen:
+    """`hetform run ARGS` in its own domain, run folder tmp_path/run, output piped (text); ``env`` is added."""
+    env = dict(os.environ, **(env or {}), ROS_DOMAIN_ID=str(domain_id))
     return subprocess.Popen([sys.executable, "-m", "hetform_bringup.cli", "run", *args, "--domain", str(domain_id),
                              "--run-dir", str(tmp_path / "run")], env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, cwd=tmp_path)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from rclpy.node import Node
 
 from hetform_bringup.bag import recover
@@ -130,6 +131,41 @@ def test_example1_agent_4_sigkilled_before_the_breaks_agent_10_holds_and_the_oth
     rms = np.sqrt(np.mean(np.sum(e * e, axis=2), axis=1))
     assert np.all(rms[run.t >= 30.0] < 0.1), rms[run.t >= 30.0].max()
     assert re.search(r"^  agent 10 HOLD from [\d.]+ s to the end$", out, re.M), out
+
+
+_STUCK_AGENT_2 = """\
+import sys, time
+if "id:=2" in sys.argv:  # agent 2 hangs before it writes anything, as a stuck import would
+    time.sleep(600)
+"""
+
+
+@pytest.mark.slow
+def test_an_agent_stuck_in_its_start_gets_its_stacks_in_its_log(tmp_path, domain_id):
+    """The start gate times out on an agent that never came up; the launcher aborts it with its
+    Python stacks written into its log, and says so."""
+    hook = tmp_path / "hook"
+    hook.mkdir()
+    (hook / "sitecustomize.py").write_text(_STUCK_AGENT_2)
+    scenario = yaml.safe_load(resolve("quickstart").read_text())
+    scenario["timing"]["startup_timeout_s"] = 12.0
+    (tmp_path / "stuck.yaml").write_text(yaml.safe_dump(scenario))
+    proc = launch([str(tmp_path / "stuck.yaml"), "--no-record"], tmp_path, domain_id,
+                  env={"PYTHONPATH": os.pathsep.join(filter(None, [str(hook), os.environ.get("PYTHONPATH")]))})
+    try:
+        out, _ = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1, out
+    assert re.search(r"^error: simulator ended with exit code 1: .*startup timeout after 12 s: still waiting for"
+                     r" agent 2\b", out, re.M), out
+    log = tmp_path / "run" / "logs" / "agent_2.log"
+    assert re.search(rf"^  agent_2 \(pid \d+\) never wrote a line: its Python stacks are in {re.escape(str(log))}$",
+                     out, re.M), out
+    assert "agent_1 (pid" not in out  # it came up and logged: left to the normal stop
+    text = log.read_text()
+    assert "Fatal Python error: Aborted" in text and "sitecustomize.py" in text, text
 
 
 @pytest.mark.slow

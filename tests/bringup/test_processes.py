@@ -1,6 +1,7 @@
 """The launcher's child processes: log capture, niceness, ordered stop."""
 from __future__ import annotations
 
+import signal
 import sys
 import time
 
@@ -46,3 +47,25 @@ def test_an_unexpected_exit_is_reported_once(tmp_path):
     child.process.wait(timeout=30)
     assert [(c.name, code) for c, code in group.unexpected_exits()] == [("crasher", 3)]
     assert group.unexpected_exits() == []
+
+
+def test_dump_silent_aborts_only_a_silent_child_with_its_stack_in_the_log(tmp_path):
+    group = ProcessGroup({"PYTHONFAULTHANDLER": "1"})
+    stuck = group.start("stuck", [sys.executable, "-c", "import time\ndef waiting_forever():\n    time.sleep(60)\n"
+                                  "waiting_forever()\n"], tmp_path / "stuck.log")
+    talker = group.start("talker", [sys.executable, "-u", "-c", "import time; print('up'); time.sleep(60)"],
+                         tmp_path / "talker.log")
+    deadline = time.monotonic() + 30.0
+    while "up" not in (tmp_path / "talker.log").read_text() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.5)  # the stuck one is in its sleep by now
+    try:
+        assert group.dump_silent(["stuck", "talker", "absent"], min_age_s=60.0) == []  # may still be importing
+        assert group.dump_silent(["stuck", "talker", "absent"], min_age_s=0.5) == [stuck]
+        assert stuck.poll() == -signal.SIGABRT and talker.poll() is None
+        log = (tmp_path / "stuck.log").read_text()
+        assert "Fatal Python error: Aborted" in log and "in waiting_forever" in log, log
+        assert group.unexpected_exits() == []  # aborted on purpose
+    finally:
+        group.stop_all(grace_s=5.0)
+    assert not list(tmp_path.glob("core*"))
