@@ -171,7 +171,8 @@ def test_simulator_parameters_of_example1():
     assert (params["faults.kind"], params["faults.source"], params["faults.target"]) == (["break"] * 2, [5, 4], [6, 9])
     assert (params["faults.start_s"], params["faults.end_s"], params["faults.value"]) == ([5.0] * 2, [-1.0] * 2, [0.0] * 2)
     assert params["participants"] == ["recorder"] and params["duration_s"] == 45.0
-    assert (params["seed"], params["max_substep_s"], params["agent_timeout_s"]) == (0, 0.01, 5.0)
+    assert (params["seed"], params["max_substep_s"], params["agent_timeout_s"], params["startup_timeout_s"]) == (
+        0, 0.01, 5.0, 60.0)
     assert not any(name.startswith(("agent_0.limits", "use_sim_time")) for name in params)
 
 

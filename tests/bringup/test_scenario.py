@@ -169,6 +169,13 @@ def test_actuator_watchdog_keys():
         "t.yaml: timing.on_command_timeout: unknown value 'brake' (known: zero, hold)"]
 
 
+def test_startup_timeout_key():
+    sc = loads(MINIMAL.replace("timing: {duration_s: 5.0}", "timing: {duration_s: 5.0, startup_timeout_s: 12}"))
+    assert sc.timing.startup_timeout_s == 12.0 and loads(MINIMAL).timing.startup_timeout_s == 60.0
+    assert errors_of(MINIMAL.replace("timing: {duration_s: 5.0}", "timing: {duration_s: 5.0, startup_timeout_s: 0}")
+                     ) == ["t.yaml: timing.startup_timeout_s: must be positive, got 0"]
+
+
 def test_defaults():
     sc = loads(MINIMAL)
     assert (sc.timing.control_rate_hz, sc.timing.mode, sc.linear_law) == (100.0, "lockstep", "remark3")
