@@ -68,28 +68,43 @@ def gnss_xy(msg: PointStamped) -> tuple[float, float] | None:
     return xy if _all_finite(xy) else None
 
 
-def control_input(agent_id: int, stamp: int, output: ControlOutput,
-                  actuator_names: Sequence[str]) -> ControlInput:
-    """The ControlInput answering sensor stamp ``stamp`` [ns] with one step's output."""
-    msg = ControlInput(id=agent_id, tau1=float(output.tau1), tau2=float(output.tau2),
-                       actuator_names=list(actuator_names), actuators=[float(u) for u in output.actuators],
-                       saturated=bool(output.saturated))
-    msg.header.stamp = time_msg(stamp)
+def control_input_message(agent_id: int, actuator_names: Sequence[str]) -> ControlInput:
+    """The agent's one ControlInput, filled again each step (:func:`fill_control_input`).
+
+    Its constant fields are set here once: the id, the frame and the actuator names.
+    """
+    msg = ControlInput(id=agent_id, actuator_names=list(actuator_names))
     msg.header.frame_id = f"agent_{agent_id}/base_link"
     return msg
 
 
-def formation_status(agent_id: int, stamp: int, output: ControlOutput, rejected_messages: int) -> FormationStatus:
-    """The FormationStatus of one step, stamped ``stamp`` [ns].
+def fill_control_input(msg: ControlInput, stamp: int, output: ControlOutput) -> None:
+    """The command answering sensor stamp ``stamp`` [ns] with one step's output, into ``msg``."""
+    msg.header.stamp.sec, msg.header.stamp.nanosec = ns_to_stamp(stamp)
+    msg.tau1 = float(output.tau1)
+    msg.tau2 = float(output.tau2)
+    msg.actuators = [float(u) for u in output.actuators]
+    msg.saturated = bool(output.saturated)
+
+
+def formation_status_message(agent_id: int) -> FormationStatus:
+    """The agent's one FormationStatus, filled again each step (:func:`fill_formation_status`)."""
+    msg = FormationStatus(id=agent_id)
+    msg.header.frame_id = "world"
+    return msg
+
+
+def fill_formation_status(msg: FormationStatus, stamp: int, output: ControlOutput, rejected_messages: int) -> None:
+    """The status of one step, stamped ``stamp`` [ns], into ``msg``.
 
     :param rejected_messages: inputs rejected so far (stale, out of order, non-finite).
     """
-    msg = FormationStatus(id=agent_id, formation_error=[float(e) for e in output.formation_error],
-                          z=[float(z) for z in output.z], s=float(output.s), mode=int(output.mode),
-                          neighbors_used=[int(j) for j in output.neighbors_used],
-                          weights_used=[float(w) for w in output.weights_used],
-                          rejected_messages=int(rejected_messages),
-                          neighbors_age_s=[float(a) for a in output.neighbors_age_s])
-    msg.header.stamp = time_msg(stamp)
-    msg.header.frame_id = "world"
-    return msg
+    msg.header.stamp.sec, msg.header.stamp.nanosec = ns_to_stamp(stamp)
+    msg.formation_error[:] = output.formation_error
+    msg.z[:] = output.z
+    msg.s = float(output.s)
+    msg.mode = int(output.mode)
+    msg.neighbors_used = [int(j) for j in output.neighbors_used]
+    msg.weights_used = [float(w) for w in output.weights_used]
+    msg.rejected_messages = int(rejected_messages)
+    msg.neighbors_age_s = [float(a) for a in output.neighbors_age_s]

@@ -13,7 +13,8 @@ converts at the edge.
 Its parameters and the agent they build are :mod:`~hetform_agent.agent_parameters`; which
 inputs a step computes from is decided by an inbox (:mod:`~hetform_agent.inbox`). Lockstep:
 step k is computed once its inputs stamped t_k are complete and answered exactly once; a
-re-sent own motion of an answered stamp gets the cached command again. Realtime: each new own
+re-sent own motion of the last answered stamp gets that command again (the simulator re-sends
+only its open step, which is the newest an agent can have answered). Realtime: each new own
 motion (the simulator sends it last in every sample) steps on the newest samples at once, as a
 sensor-triggered controller does: a timer of its own would add up to a period of latency and
 drift against the simulator's clock (docs/realtime.md). Rejected inputs are counted
@@ -45,7 +46,10 @@ from .agent_parameters import (
 )
 from .common import EXIT_BAD_PARAMETERS, EXIT_OK, is_number
 from .controller import ControlOutput, FormationController, Mode
-from .conversions import body_motion, control_input, formation_status, gnss_xy, relative_pose, stamp_ns
+from .conversions import (
+    body_motion, control_input_message, fill_control_input, fill_formation_status, formation_status_message, gnss_xy,
+    relative_pose, stamp_ns,
+)
 from .executors import make_executor, spin_until_done
 from .inbox import LatestInbox, LockstepInbox, StepInputs
 from .motion import NeighborSample
@@ -54,8 +58,6 @@ from .vehicles import VEHICLE_KINDS
 
 NODE_NAME = "controller"
 
-_ANSWER_CACHE = 8
-"""Answered stamps whose command is kept for re-sends (the simulator re-sends only the open step)."""
 _T = Parameter.Type
 
 
@@ -125,7 +127,10 @@ class AgentNode(Node):
             else LatestInbox(setup.neighbor_ids)
         self._carry: dict[int, NeighborSample] = {}
         self._last_output: ControlOutput | None = None
-        self._answers: dict[int, Any] = {}
+        # One message each, filled again every step: building both anew cost about 20 us more per step.
+        self._cmd = control_input_message(self._id, setup.vehicle.actuator_names)
+        self._status = formation_status_message(self._id)
+        self._answered: int | None = None
         self._core_rejected = 0
         self._cmd_pub = self.create_publisher(ControlInput, "cmd", topics.command_qos(setup.mode),
                                               event_callbacks=topics.NO_PUBLISHER_EVENTS)
@@ -201,9 +206,8 @@ class AgentNode(Node):
 
     def _on_own_motion(self, msg: BodyMotion) -> None:
         stamp = stamp_ns(msg.header.stamp)
-        cached = self._answers.get(stamp)
-        if cached is not None:
-            self._cmd_pub.publish(cached)
+        if stamp == self._answered:  # the simulator's re-send: this step's answer is still in self._cmd
+            self._cmd_pub.publish(self._cmd)
             return
         self._inbox.add_own(stamp, body_motion(msg) if msg.id == self._id else None, msg.links_up,
                             [stamp_ns(s) for s in msg.links_stamps])
@@ -253,16 +257,15 @@ class AgentNode(Node):
             else:
                 self._core_rejected += output.rejected
                 self._last_output = output
-        cmd = control_input(self._id, inputs.stamp, output, self._vehicle.actuator_names)
+        cmd, status = self._cmd, self._status
+        fill_control_input(cmd, inputs.stamp, output)
         self._cmd_pub.publish(cmd)
-        status = formation_status(self._id, inputs.stamp, output, self.rejected_messages)
+        self._answered = inputs.stamp
+        fill_formation_status(status, inputs.stamp, output, self.rejected_messages)
         self._status_pub.publish(status)
         if status.mode != self._last_mode:
             self._mode_pub.publish(status)
             self._last_mode = status.mode
-        self._answers[inputs.stamp] = cmd
-        if len(self._answers) > _ANSWER_CACHE:
-            del self._answers[next(iter(self._answers))]
 
     def _held(self) -> ControlOutput:
         """The last output, or before any a zero command in HOLD."""

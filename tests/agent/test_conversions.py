@@ -8,7 +8,8 @@ from hetform_msgs.msg import BodyMotion, FormationStatus, RelativePose
 
 from hetform_agent.controller import ControlOutput, Mode
 from hetform_agent.conversions import (
-    body_motion, control_input, formation_status, gnss_xy, relative_pose, seconds, stamp_ns, time_msg,
+    body_motion, control_input_message, fill_control_input, fill_formation_status, formation_status_message, gnss_xy,
+    relative_pose, seconds, stamp_ns, time_msg,
 )
 from hetform_agent.motion import Motion, NeighborSample
 
@@ -61,18 +62,26 @@ def test_neighbor_sample_joins_pose_and_broadcast_motion():
 
 
 def test_control_input_carries_both_input_forms_and_the_sensor_stamp():
-    msg = control_input(6, 1_230_000_000, output(), ("F", "T"))
+    msg = control_input_message(6, ("F", "T"))
+    assert (msg.id, list(msg.actuator_names), msg.header.frame_id) == (6, ["F", "T"], "agent_6/base_link")
+    fill_control_input(msg, 1_230_000_000, output())
     assert (msg.id, msg.tau1, msg.tau2, list(msg.actuator_names), list(msg.actuators), msg.saturated) == \
         (6, 1.5, -0.5, ["F", "T"], [2.0, -0.25], True)
     assert stamp_ns(msg.header.stamp) == 1_230_000_000
+    fill_control_input(msg, 1_240_000_000, output(tau1=0.5, saturated=False))  # the next step, same message
+    assert (msg.tau1, msg.saturated, stamp_ns(msg.header.stamp)) == (0.5, False, 1_240_000_000)
 
 
 def test_formation_status_fields_and_hold_nans():
-    msg = formation_status(6, 10_000_000, output(), 4)
+    msg = formation_status_message(6)
+    assert (msg.id, msg.header.frame_id) == (6, "world")
+    fill_formation_status(msg, 10_000_000, output(), 4)
     assert (list(msg.formation_error), list(msg.z), msg.s) == ([0.1, -0.2, 0.03], [1.0, 2.0, 3.0], 0.7)
     assert (msg.mode, list(msg.neighbors_used), list(msg.weights_used), msg.rejected_messages) == \
         (FormationStatus.DEGRADED, [1], [1.0], 4)
+    assert stamp_ns(msg.header.stamp) == 10_000_000
     nan3 = (math.nan,) * 3
-    held = formation_status(6, 0, output(formation_error=nan3, z=nan3, s=math.nan, mode=Mode.HOLD,
-                                         neighbors_used=(), weights_used=()), 0)
-    assert held.mode == FormationStatus.HOLD and all(math.isnan(v) for v in (*held.formation_error, held.s))
+    fill_formation_status(msg, 0, output(formation_error=nan3, z=nan3, s=math.nan, mode=Mode.HOLD,
+                                         neighbors_used=(), weights_used=()), 0)  # filled again: nothing is left
+    assert msg.mode == FormationStatus.HOLD and all(math.isnan(v) for v in (*msg.formation_error, msg.s))
+    assert (list(msg.neighbors_used), list(msg.weights_used)) == ([], [])
