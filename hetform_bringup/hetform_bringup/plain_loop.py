@@ -138,8 +138,9 @@ def run_scenario(scenario: Scenario, *, duration_s: float | None = None,
                 continue
             own = m.own[i]
             samples = lockstep_samples(m, i)
-            if setups[i].path is not None:
-                samples[REFERENCE_ID] = reference_sample(setups[i].path, m.t, own.heading, m.gnss)
+            path = setups[i].path
+            if path is not None and m.gnss is not None:  # as the agent node: no fix, no reference
+                samples[REFERENCE_ID] = reference_sample(path, m.t, own.heading, m.gnss)
             output = controller.step(own, samples)
             modes[i][k] = output.mode
             commands[i] = output.actuators

@@ -171,8 +171,9 @@ class _Plant:
     def draw(self, links: int) -> tuple[tuple[float, ...], list[tuple[float, float, float]]]:
         """One instant's noise: on the own motion (``SensorNoise.motion_std`` order) and on the
         ranging of each incoming edge, by slot (dx, dy, dtheta)."""
-        n = self.noise
-        values = self.rng.standard_normal(7 + 3 * links).tolist()
+        n, rng = self.noise, self.rng
+        assert rng is not None, "draw() is for active noise only"
+        values = rng.standard_normal(7 + 3 * links).tolist()
         motion = tuple(sigma * v for sigma, v in zip(n.motion_std, values))
         position, heading = n.relative_position_m, n.relative_heading_rad
         ranging = [(position * values[k], position * values[k + 1], heading * values[k + 2])
@@ -214,12 +215,17 @@ class _Link:
             return None
         steps = max((steps for f, steps in self.delays if f.active(t)), default=0) if self.delays else 0
         if steps:
-            if steps >= len(self.history):
+            history = self.history
+            assert history is not None  # kept whenever the edge has a delay
+            if steps >= len(history):
                 return None
-            sample = self.history[-1 - steps]
-        for loss in self.losses:
-            if loss.active(t) and self.rng.random() < loss.value:
-                return None
+            sample = history[-1 - steps]
+        if self.losses:
+            rng = self.rng
+            assert rng is not None  # made with the losses
+            for loss in self.losses:
+                if loss.active(t) and rng.random() < loss.value:
+                    return None
         if sample.t <= self.last_delivered:  # a delay began: the older samples are overtaken
             return None
         self.last_delivered = sample.t
@@ -247,7 +253,8 @@ class World:
         caches: dict[tuple[str, str, str], tuple[DisturbanceFn, dict]] = {}
         self._plants: dict[int, _Plant] = {}
         for agent in sorted(config.agents, key=lambda a: a.id):
-            texts = tuple(agent.disturbance)
+            delta_x, delta_y, delta_omega = agent.disturbance
+            texts = (delta_x, delta_y, delta_omega)
             if texts not in caches:
                 caches[texts] = _disturbance_cache(texts, f"agent {agent.id}")
             self._plants[agent.id] = _Plant(agent, caches[texts][0], config.seed)
@@ -327,8 +334,10 @@ class World:
         """World position and motion of any agent (a virtual leader included) at t."""
         plant = self._plants.get(agent_id)
         if plant is None:
-            x, y = self._virtual_path.position(t)
-            ref = reference_motion(self._virtual_path, t)
+            path = self._virtual_path
+            assert path is not None, f"agent {agent_id} has neither a plant nor a virtual path"
+            x, y = path.position(t)
+            ref = reference_motion(path, t)
             return x, y, ref.heading, ref
         state = plant.state
         deriv = plant.vehicle.plant_derivative(state, plant.command, plant.disturbance(t))
@@ -494,18 +503,18 @@ class World:
         """
         t = self.t
         world: dict[int, tuple[float, float, float, float, float]] = {}
-        truths: dict[int, list[Any]] = {}
+        truths: dict[int, tuple[int, str, float, float, float, float, float, float, tuple[float, ...]]] = {}
         if self._virtual_path is not None:
             x, y = self._virtual_path.position(t)
             ref = reference_motion(self._virtual_path, t)
             c, s = math.cos(ref.heading), math.sin(ref.heading)
             world[LEADER_ID] = (x, y, ref.heading, c * ref.v_x - s * ref.v_y, s * ref.v_x + c * ref.v_y)
-            truths[LEADER_ID] = [LEADER_ID, "virtual", x, y, ref.heading, ref.v_x, ref.v_y, ref.omega, ()]
+            truths[LEADER_ID] = (LEADER_ID, "virtual", x, y, ref.heading, ref.v_x, ref.v_y, ref.omega, ())
         for plant in self._plants.values():
             x, y, theta, v_x, v_y, omega = plant.state
             c, s = math.cos(theta), math.sin(theta)
             world[plant.id] = (x, y, theta, c * v_x - s * v_y, s * v_x + c * v_y)
-            truths[plant.id] = [plant.id, plant.vehicle.kind, x, y, theta, v_x, v_y, omega, plant.command]
+            truths[plant.id] = (plant.id, plant.vehicle.kind, x, y, theta, v_x, v_y, omega, plant.command)
         links = self._edge
         result = []
         for agent_id in sorted(truths):
