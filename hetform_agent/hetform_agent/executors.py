@@ -11,14 +11,19 @@ Jazzy's EventsExecutor never returns from ``spin()`` or ``spin_until_future_comp
 no timeout is given: its event loop then waits on an unbounded deadline and spins without
 reaching the stop request (the future's done-callback) nor Python's signal handling, so a
 process hangs, busy, until SIGKILL. With a finite timeout it returns when the future completes
-or the timeout passes, so :func:`spin_until_done` always passes one.
+or the timeout passes, so :func:`spin_until_done` always passes one. It checks that timeout
+only when its event queue runs empty, though: with the whole graph on one executor (``hetform
+run --in-process``) the queue never empties, and one spin with a 10 ms timeout lasted the whole
+run. :class:`SpinSlices` ends each slice with a timer instead.
 """
 from __future__ import annotations
 
 import os
 
+from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.node import Node
 from rclpy.task import Future
 
 SPIN_POLL_S = 0.5
@@ -49,10 +54,33 @@ def spin_until_done(executor: Executor, future: Future) -> None:
             raise ExternalShutdownException()
 
 
-def spin_for(executor: Executor, seconds: float) -> None:
-    """Run every callback that becomes ready within ``seconds``, then return.
+class SpinSlices:
+    """Spin an executor in slices of about ``period_s`` of wall time, however busy it is.
 
-    A supervisor loop (the launcher's) does its own checks between calls: one call per event
-    (``spin_once``) would repeat those checks for every message of every step.
+    A supervisor loop (the launcher's) does its own checks between slices: one call per event
+    (``spin_once``) would repeat those checks for every message of every step. A steady-clock
+    timer of ``node`` completes each slice's future, which stops the EventsExecutor's event loop
+    after the callback it is running, also when events never stop coming (the module docstring);
+    the spin's own timeout still ends a slice in which nothing at all happens.
+
+    :param executor: the executor that spins ``node``.
+    :param node: hosts the timer (the launcher's watch node), for as long as it lives.
+    :param period_s: length of a slice [s].
     """
-    executor.spin_until_future_complete(Future(), timeout_sec=seconds)
+
+    def __init__(self, executor: Executor, node: Node, period_s: float) -> None:
+        self._executor = executor
+        self._period_s = period_s
+        self._slice = Future()
+        # The timer lives as long as its node (destroy_node takes it along).
+        self._timer = node.create_timer(period_s, self._end_slice, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _end_slice(self) -> None:
+        if not self._slice.done():
+            self._slice.set_result(None)
+
+    def spin(self) -> None:
+        """Run callbacks for one slice, then return."""
+        self._slice = Future()
+        self._executor.spin_until_future_complete(self._slice, timeout_sec=self._period_s)
+

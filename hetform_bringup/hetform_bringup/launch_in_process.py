@@ -7,8 +7,9 @@ from hetform_agent.common import EXIT_DIVERGED, EXIT_FAILED, EXIT_INTERRUPTED, E
 
 from .launch_plan import LAUNCHER_PARTICIPANT, RunPlan
 from .launch_processes import child_env, node_argv
-from .launch_watch import SUPERVISE_PERIOD_S, GroundTruthWatch, Progress, await_run_stats, print_summary, watch_node
-from .scenario import STOP_AGENT
+from .launch_watch import (
+    SUPERVISE_PERIOD_S, GroundTruthWatch, Progress, await_run_stats, print_summary, stop_due_agents, watch_node,
+)
 
 
 def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: list | None = None) -> int:
@@ -24,7 +25,7 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
     import rclpy
     from rclpy.context import Context
 
-    from hetform_agent.executors import make_executor, spin_for
+    from hetform_agent.executors import SpinSlices, make_executor
     from hetform_agent.node import AgentNode
     from hetform_sim.node import SimulatorNode
 
@@ -52,19 +53,26 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
         nodes.append(sim)
         for n in nodes:
             executor.add_node(n)
+        # One executor runs the whole graph, so its event queue is never empty while the run goes:
+        # only a timer ends a slice (SpinSlices).
+        slices = SpinSlices(executor, nodes[0], SUPERVISE_PERIOD_S)
+
+        def stop(agent: int) -> None:
+            node = agents[agent]
+            executor.remove_node(node)
+            # Events queued for its subscriptions before the removal still run, and the executor
+            # lets go of them only when it gets to the removal: two slices, so that the second ends
+            # after it; destroyed earlier, the node's callbacks would publish on destroyed handles.
+            slices.spin()
+            slices.spin()
+            node.destroy_node()
+            nodes.remove(node)
+
         stops = scenario.agent_stops()
         while not sim.done.done():
-            spin_for(executor, SUPERVISE_PERIOD_S)
+            slices.spin()
             progress.update(watch)
-            latest = watch.latest
-            for agent, at_s in list(stops.items()):
-                if latest is not None and latest[0] >= at_s:
-                    executor.remove_node(agents[agent])
-                    agents[agent].destroy_node()
-                    nodes.remove(agents[agent])
-                    watch.announce_exit(agent, f"stopped by the scenario ({STOP_AGENT})")
-                    report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault {STOP_AGENT})")
-                    del stops[agent]
+            stop_due_agents(stops, watch, stop, report)
             for child, exit_code in group.unexpected_exits():
                 report(f"error: {child.name} died ({kill_signal_name(exit_code)}): "
                        f"{child.last_log_line() or 'no output'}; the run goes on unrecorded")

@@ -14,9 +14,10 @@ import time
 from hetform_agent.common import EXIT_DIVERGED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK
 
 from .launch_plan import RunPlan
-from .launch_watch import SUPERVISE_PERIOD_S, GroundTruthWatch, Progress, await_run_stats, print_summary, watch_node
+from .launch_watch import (
+    SUPERVISE_PERIOD_S, GroundTruthWatch, Progress, await_run_stats, print_summary, stop_due_agents, watch_node,
+)
 from .params import SIMULATOR_NODE, agent_node_name
-from .scenario import STOP_AGENT
 
 
 RECORDER_NICENESS = 10
@@ -28,7 +29,7 @@ FIRST_NODES_WAIT_S = 20.0
 the agents [s] (then it starts them anyway; the simulator's start gate names what is missing)."""
 
 
-def _await_in_graph(node, executor, names: list[str]) -> None:
+def _await_in_graph(node, slices, names: list[str]) -> None:
     """Spin until every fully qualified node name in ``names`` is in the graph, bounded.
 
     Fast DDS's localhost discovery (Jazzy's rmw_fastrtps, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)
@@ -37,13 +38,12 @@ def _await_in_graph(node, executor, names: list[str]) -> None:
     the recorder and the launcher, so those start first and take low ports: then any number of
     agents can join (docs/deployment.md#many-processes).
     """
-    from hetform_agent.executors import spin_for
     deadline = time.monotonic() + FIRST_NODES_WAIT_S
     while time.monotonic() < deadline:
         present = {f"{ns.rstrip('/')}/{name}" for name, ns in node.get_node_names_and_namespaces()}
         if all(n in present for n in names):
             return
-        spin_for(executor, 0.05)
+        slices.spin()
 
 
 def node_argv(kind: str, plan: RunPlan, agent_id: int | None = None) -> list[str]:
@@ -90,7 +90,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     import rclpy
     from rclpy.context import Context
 
-    from hetform_agent.executors import make_executor, spin_for
+    from hetform_agent.executors import SpinSlices, make_executor
 
     from .processes import ProcessGroup, kill_signal_name
     from .recorder import RECORDER_NODE
@@ -111,6 +111,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     node = watch_node(context, watch, scenario.node_ids)
     executor = make_executor(context)
     executor.add_node(node)
+    slices = SpinSlices(executor, node, SUPERVISE_PERIOD_S)
     logs = plan.run_dir / "logs"
     stops = scenario.agent_stops()
     code = EXIT_OK
@@ -120,22 +121,17 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
             group.start("recorder", argv_of("recorder", node_argv("recorder", plan)), logs / "recorder.log",
                         niceness=RECORDER_NICENESS if scenario.timing.mode == "realtime" else 0)
         sim = group.start("sim", argv_of("sim", node_argv("sim", plan)), logs / "sim.log")
-        _await_in_graph(node, executor, [SIMULATOR_NODE] + ([RECORDER_NODE] if plan.bag is not None else []))
+        _await_in_graph(node, slices, [SIMULATOR_NODE] + ([RECORDER_NODE] if plan.bag is not None else []))
         for agent in scenario.node_ids:
             group.start(f"agent_{agent}", argv_of(f"agent_{agent}", node_argv("agent", plan, agent)),
                         logs / f"agent_{agent}.log")
         while sim.poll() is None:
             if interrupted:
                 raise _Interrupted
-            spin_for(executor, SUPERVISE_PERIOD_S)
+            slices.spin()
             progress.update(watch)
+            stop_due_agents(stops, watch, lambda agent: group.kill(f"agent_{agent}"), report)
             latest = watch.latest
-            for agent, at_s in list(stops.items()):
-                if latest is not None and latest[0] >= at_s:
-                    group.kill(f"agent_{agent}")
-                    watch.announce_exit(agent, f"stopped by the scenario ({STOP_AGENT})")
-                    report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault {STOP_AGENT})")
-                    del stops[agent]
             for child, exit_code in group.unexpected_exits():
                 if child.name != "sim":
                     if child.name.startswith("agent_"):

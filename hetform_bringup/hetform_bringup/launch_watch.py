@@ -10,12 +10,13 @@ import sys
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
 from .launch_plan import LAUNCHER_PARTICIPANT, RunPlan
 from .report import SETTLING_THRESHOLD_M, settling_time
+from .scenario import STOP_AGENT
 from .timeline import AgentEventRecord, change_periods, timeline_lines
 
 
@@ -24,7 +25,7 @@ RUN_STATS_WAIT_S = 2.0
 PROGRESS_PERIOD_S = 0.5
 SUPERVISE_PERIOD_S = 0.01
 """How often a launcher loop checks its children and the scenario's stop_agent times between
-callbacks [s] (``spin_for``; a 20-step participant window lets the simulator run ahead that far)."""
+callbacks [s] (``SpinSlices``; a 20-step participant window lets the simulator run ahead that far)."""
 
 
 @dataclass
@@ -249,6 +250,25 @@ def _watch_faults(node, watch: GroundTruthWatch, agent_ids: Sequence[int]) -> No
     for i in agent_ids:
         node.create_subscription(FormationStatus, mode_topic(i), lambda msg, i=i: watch.on_mode(i, msg),
                                  record_qos(), event_callbacks=NO_SUBSCRIPTION_EVENTS)
+
+
+def stop_due_agents(stops: dict[int, float], watch: GroundTruthWatch, stop: Callable[[int], None], report) -> None:
+    """Carry out the scenario's ``stop_agent`` faults that are due at the newest ground truth.
+
+    Each due agent is stopped with ``stop(agent)`` (a process is killed, an in-process node
+    destroyed), announced as EXITED (docs/faults.md), reported, and removed from ``stops``.
+
+    :param stops: agent id -> simulated time of its stop [s] (``Scenario.agent_stops``), consumed.
+    """
+    latest = watch.latest
+    if latest is None:
+        return
+    for agent, at_s in list(stops.items()):
+        if latest[0] >= at_s:
+            stop(agent)
+            watch.announce_exit(agent, f"stopped by the scenario ({STOP_AGENT})")
+            report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault {STOP_AGENT})")
+            del stops[agent]
 
 
 def await_run_stats(executor, watch: GroundTruthWatch) -> None:

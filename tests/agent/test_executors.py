@@ -1,4 +1,4 @@
-"""The executors of a run: the EventsExecutor's finite-timeout spins (hetform_agent.executors)."""
+"""The executors of a run: the EventsExecutor's finite-timeout spins and wall-time slices (hetform_agent.executors)."""
 from __future__ import annotations
 
 import time
@@ -6,8 +6,9 @@ import time
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
+from std_msgs.msg import Int64
 
-from hetform_agent.executors import make_executor, spin_for, spin_until_done
+from hetform_agent.executors import SpinSlices, make_executor, spin_until_done
 
 
 def _ticking_node(ros_context, ticks: list):
@@ -16,18 +17,57 @@ def _ticking_node(ros_context, ticks: list):
     return node
 
 
-def test_spin_for_runs_every_ready_callback_then_returns(ros_context):
+def test_a_slice_runs_every_ready_callback_then_returns(ros_context):
     ticks: list[float] = []
     executor = make_executor(ros_context)
     node = _ticking_node(ros_context, ticks)
     executor.add_node(node)
+    slices = SpinSlices(executor, node, 0.2)
     start = time.monotonic()
-    spin_for(executor, 0.2)
+    slices.spin()
     took = time.monotonic() - start
     executor.remove_node(node)
     node.destroy_node()
-    assert 0.19 <= took < 1.0  # bounded: the EventsExecutor's unbounded spin never returns
+    assert took < 1.0  # bounded: the EventsExecutor's unbounded spin never returns
     assert len(ticks) >= 5  # many callbacks in one call, not one as spin_once would run
+
+
+def test_a_slice_ends_while_the_event_queue_never_empties(ros_context):
+    """Two nodes ping-pong on one executor, as a whole in-process graph does: a spin's own
+    timeout is never seen (the queue is never empty), the slice's timer still ends it."""
+    executor = make_executor(ros_context)
+    ping, pong = Node("ping", context=ros_context), Node("pong", context=ros_context)
+    to_pong, to_ping = ping.create_publisher(Int64, "ping", 10), pong.create_publisher(Int64, "pong", 10)
+    trips, limit = [0], [5000]
+    pong.create_subscription(Int64, "ping", to_ping.publish, 10)
+
+    def on_pong(msg: Int64) -> None:
+        trips[0] += 1
+        if trips[0] < limit[0]:
+            to_pong.publish(msg)
+
+    ping.create_subscription(Int64, "pong", on_pong, 10)
+    for n in (ping, pong):
+        executor.add_node(n)
+    slices = SpinSlices(executor, ping, 0.01)
+    slices.spin()  # discovery of the two endpoints
+    try:
+        to_pong.publish(Int64(data=1))
+        start = time.monotonic()
+        while trips[0] == 0 and time.monotonic() - start < 10.0:
+            slices.spin()
+        lengths = []
+        for _ in range(3):
+            start = time.monotonic()
+            slices.spin()
+            lengths.append(time.monotonic() - start)
+        assert 0 < trips[0] < limit[0], "the ping-pong ran out before the slices were measured"
+        assert max(lengths) < 0.2, lengths  # about 10 ms each; a timeout-only spin lasts the whole ping-pong
+    finally:
+        limit[0] = 0
+        for n in (ping, pong):
+            executor.remove_node(n)
+            n.destroy_node()
 
 
 def test_spin_until_done_returns_once_the_future_completes(ros_context):

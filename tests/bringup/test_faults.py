@@ -18,6 +18,7 @@ import yaml
 from rclpy.node import Node
 
 from hetform_bringup.bag import recover
+from hetform_bringup.cli import main as hetform
 from hetform_bringup.processes import process_exists
 from hetform_bringup.report import load_run, make_report
 from hetform_bringup.scenario import resolve
@@ -131,6 +132,25 @@ def test_example1_agent_4_sigkilled_before_the_breaks_agent_10_holds_and_the_oth
     rms = np.sqrt(np.mean(np.sum(e * e, axis=2), axis=1))
     assert np.all(rms[run.t >= 30.0] < 0.1), rms[run.t >= 30.0].max()
     assert re.search(r"^  agent 10 HOLD from [\d.]+ s to the end$", out, re.M), out
+
+
+@pytest.mark.slow
+def test_in_process_stop_agent_destroys_the_node_on_time_and_the_run_goes_on(tmp_path, domain_id, capfd):
+    """In-process, the scenario's stop_agent destroys agent 1's node at 2 s (the whole graph on one
+    executor keeps its event queue full: the launcher still gets its turn), and agent 2, whose one
+    neighbor it was, holds."""
+    scenario = _with_faults(tmp_path, "quickstart", "  - {type: stop_agent, id: 1, at_s: 2.0}\n")
+    code = hetform(["run", str(scenario), "--in-process", "--duration", "4", "--no-record", "--run-dir",
+                    str(tmp_path / "run"), "--domain", str(domain_id)])
+    out, err = capfd.readouterr()
+    assert code == 0, out + err
+    assert "Traceback" not in out + err
+    stopped = re.search(r"^stopped agent 1 at t = ([\d.]+) s \(scenario fault stop_agent\)$", out, re.M)
+    died = re.search(r"^  agent 1 died at t = ([\d.]+) s \(its process ended: stopped by the scenario"
+                     r" \(stop_agent\)\)$", out, re.M)
+    assert stopped and died, out
+    assert 2.0 <= float(stopped.group(1)) <= float(died.group(1)) < 2.25
+    assert re.search(r"^  agent 2 HOLD from [\d.]+ s to the end$", out, re.M), out
 
 
 _STUCK_AGENT_2 = """\
