@@ -38,7 +38,8 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
     rclpy.init(context=context, domain_id=plan.domain_id)
     executor = make_executor(context)
     watch = GroundTruthWatch()
-    nodes = [watch_node(context, watch, scenario.node_ids)]
+    launcher_node = watch_node(context, watch, scenario.node_ids)
+    nodes = [launcher_node]
     group = ProcessGroup(child_env(plan))
     code = EXIT_OK
     try:
@@ -55,7 +56,7 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
             executor.add_node(n)
         # One executor runs the whole graph, so its event queue is never empty while the run goes:
         # only a timer ends a slice (SpinSlices).
-        slices = SpinSlices(executor, nodes[0], SUPERVISE_PERIOD_S)
+        slices = SpinSlices(executor, launcher_node, SUPERVISE_PERIOD_S)
 
         def stop(agent: int) -> None:
             node = agents[agent]
