@@ -19,6 +19,16 @@ def launch(args: list[str], tmp_path: Path, domain_id: int, env: dict[str, str] 
                             stderr=subprocess.STDOUT, text=True, cwd=tmp_path)
 
 
+def finish(proc: subprocess.Popen, timeout_s: float) -> str:
+    """The output of a launched run once it has ended; killed (never left behind) if it outlives ``timeout_s``."""
+    try:
+        out, _ = proc.communicate(timeout=timeout_s)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    return out
+
+
 def children(pid: int) -> list[int]:
     """Every descendant of ``pid`` (from /proc)."""
     parents: dict[int, list[int]] = {}

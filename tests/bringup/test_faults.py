@@ -23,7 +23,7 @@ from hetform_bringup.processes import process_exists
 from hetform_bringup.report import load_run, make_report
 from hetform_bringup.scenario import resolve
 from hetform_bringup.testing import wait_for
-from launched import children, cmdline, launch
+from launched import children, cmdline, finish, launch
 
 pytestmark = pytest.mark.timeout(900)
 
@@ -115,11 +115,7 @@ def test_example1_agent_4_sigkilled_before_the_breaks_agent_10_holds_and_the_oth
     proc = launch([str(scenario), "--controller-preset", "precise", "--duration", "32", "--topics",
                    "/sim/ground_truth", "/sim/agent_events", "/agent_9/status", "/agent_10/status"],
                   tmp_path, domain_id)
-    try:
-        out, _ = proc.communicate(timeout=800)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    out = finish(proc, 800)
     assert proc.returncode == 0, out  # a stop the scenario asked for is no error
     run = load_run(tmp_path / "run" / "bag")
     died, reason = next((e.t, e.reason) for e in run.events if e.event == 0 and e.agent == 4)
@@ -172,11 +168,7 @@ def test_an_agent_stuck_in_its_start_gets_its_stacks_in_its_log(tmp_path, domain
     (tmp_path / "stuck.yaml").write_text(yaml.safe_dump(scenario))
     proc = launch([str(tmp_path / "stuck.yaml"), "--no-record"], tmp_path, domain_id,
                   env={"PYTHONPATH": os.pathsep.join(filter(None, [str(hook), os.environ.get("PYTHONPATH")]))})
-    try:
-        out, _ = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    out = finish(proc, 120)
     assert proc.returncode == 1, out
     assert re.search(r"^error: simulator ended with exit code 1: .*startup timeout after 12 s: still waiting for"
                      r" agent 2\b", out, re.M), out
@@ -260,11 +252,7 @@ def test_example2_with_a_50_ms_delay_on_0_to_1_converges_in_lockstep_and_agent_1
     scenario = _with_faults(tmp_path, "example2_triangle", '  - {type: delay, edge: "0->1", seconds: 0.05}\n')
     proc = launch([str(scenario), "--duration", "40", "--topics", "/sim/ground_truth", "/agent_1/status"], tmp_path,
                   domain_id)
-    try:
-        out, _ = proc.communicate(timeout=800)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    out = finish(proc, 800)
     assert proc.returncode == 0, out
     run = load_run(tmp_path / "run" / "bag")
     rms = np.sqrt(np.mean(np.sum(run.error[:, run.followers, :2] ** 2, axis=2), axis=1))
