@@ -72,8 +72,8 @@ class SpinSlices:
         self._executor = executor
         self._period_s = period_s
         self._slice = Future()
-        # The timer lives as long as its node (destroy_node takes it along).
-        self._timer = node.create_timer(period_s, self._end_slice, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        # The node keeps the timer for as long as it lives (destroy_node takes it along).
+        node.create_timer(period_s, self._end_slice, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _end_slice(self) -> None:
         if not self._slice.done():
@@ -83,4 +83,3 @@ class SpinSlices:
         """Run callbacks for one slice, then return."""
         self._slice = Future()
         self._executor.spin_until_future_complete(self._slice, timeout_sec=self._period_s)
-

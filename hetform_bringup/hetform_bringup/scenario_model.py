@@ -285,7 +285,7 @@ class Timing:
     agent_timeout_s: float
     command_timeout_s: float
     on_command_timeout: Literal["zero", "hold"]
-    startup_timeout_s: float = DEFAULT_STARTUP_TIMEOUT_S
+    startup_timeout_s: float
 
     @property
     def period_s(self) -> float:
