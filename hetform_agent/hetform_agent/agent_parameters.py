@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any, Mapping
 
-from .common import LEADER_ID, LINK_TIMEOUT_PERIODS, MODES, default_phi
+from .common import LEADER_ID, LINK_TIMEOUT_PERIODS, LOCKSTEP_DELIVERIES, MODES, default_phi
 from .controller import (
     CONTROLLER_OPTIONS, CONTROLLER_PRESETS, DEFAULT_PRESET, ControllerConfig, ControllerConfigError, controller_preset,
 )
@@ -45,6 +45,8 @@ PARAMETERS: tuple[tuple[str, str, Any, str], ...] = (
     ("linear_law", "string", _CONFIG_DEFAULTS["linear_law"], "'remark3' (default) or 'paper' (Eq. 25)"),
     ("control_rate_hz", "double", 100.0, "control rate [Hz] (h of the sampled laws)"),
     ("mode", "string", "lockstep", f"one of {', '.join(MODES)} (docs/design.md#time)"),
+    ("lockstep_delivery", "string", LOCKSTEP_DELIVERIES[0],
+     f"sensor and link readers in lockstep: {', '.join(LOCKSTEP_DELIVERIES)} (docs/design.md#qos)"),
     ("link_timeout_s", "double", None, "hold time of a silent neighbor [s]; unset: 3 control periods"),
     ("limits.actuator_min", "double_array", None, "lower physical input limits, 2 values or empty (none)"),
     ("limits.actuator_max", "double_array", None, "upper physical input limits, 2 values or empty (none)"),
@@ -96,6 +98,7 @@ class AgentSetup:
     mode: str
     control_rate_hz: float
     neighbor_ids: tuple[int, ...]
+    lockstep_delivery: str
 
 
 def _limit(values: dict[str, Any], name: str) -> tuple[float, float] | None:
@@ -144,6 +147,9 @@ def build_setup(agent_id: int, values: Mapping[str, Any]) -> AgentSetup:
     mode = values.get("mode")
     if mode not in MODES:
         raise AgentConfigError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+    delivery = values.get("lockstep_delivery")
+    if delivery not in LOCKSTEP_DELIVERIES:
+        raise AgentConfigError(f"lockstep_delivery must be one of {', '.join(LOCKSTEP_DELIVERIES)}, got {delivery!r}")
     rate = values.get("control_rate_hz")
     if isinstance(rate, bool) or not isinstance(rate, (int, float)) or not (math.isfinite(rate) and rate > 0.0):
         raise AgentConfigError(f"control_rate_hz must be positive and finite, got {rate!r}")
@@ -188,7 +194,7 @@ def build_setup(agent_id: int, values: Mapping[str, Any]) -> AgentSetup:
             **options)
     except ControllerConfigError as err:
         raise AgentConfigError(f"controller: {err}") from None
-    return AgentSetup(agent_id, role, vehicle, config, path, mode, rate, neighbor_ids)
+    return AgentSetup(agent_id, role, vehicle, config, path, mode, rate, neighbor_ids, delivery)
 
 
 def declared_type(name: str) -> str | None:

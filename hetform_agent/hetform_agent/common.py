@@ -11,6 +11,9 @@ LEADER_ID = 0
 """The leader's agent id: it alone tracks the path reference (docs/design.md#graph)."""
 MODES = ("lockstep", "realtime")
 """Timing modes of a run (docs/design.md#time)."""
+LOCKSTEP_DELIVERIES = ("best_effort", "reliable")
+"""How a lockstep step's samples reach the agents and their commands the simulator
+(``timing.lockstep_delivery``, docs/design.md#qos): the first is the default."""
 
 
 def is_number(value: Any) -> bool:

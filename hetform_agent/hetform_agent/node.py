@@ -139,7 +139,8 @@ class AgentNode(Node):
         self._mode_pub = self.create_publisher(FormationStatus, "mode", topics.record_qos(),
                                                event_callbacks=topics.NO_PUBLISHER_EVENTS)
         self._last_mode: int | None = None
-        qos, quiet = topics.sensor_qos(setup.mode), topics.NO_SUBSCRIPTION_EVENTS
+        qos = topics.loop_reader_qos(topics.sensor_qos(setup.mode), setup.mode, setup.lockstep_delivery)
+        quiet = topics.NO_SUBSCRIPTION_EVENTS
         for j in setup.neighbor_ids:
             self.create_subscription(RelativePose, topics.relative_pose_topic(agent_id, j),
                                      lambda msg, j=j: self._on_relative_pose(j, msg), qos, event_callbacks=quiet)

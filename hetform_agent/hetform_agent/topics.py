@@ -1,13 +1,17 @@
 """Topic names and QoS of the hetform graph (docs/design.md#graph), shared by every node.
 
 QoS per topic, and why:
-- lockstep: every sensor, link, command and status topic is RELIABLE / KEEP_LAST(100) /
-  TRANSIENT_LOCAL. A step is computed only when its inputs are complete, so nothing may be
-  dropped; depth 100 absorbs bursts when a process is briefly descheduled. Transient local
-  because DDS matching is not symmetric: a reader can see a writer before that writer sees the
-  reader, and a volatile writer then sends the first samples to nobody. With transient local
-  a recorder (or agent) that matched late still receives them; volatile readers such as
-  rclpy's time source are unaffected.
+- lockstep: every sensor, link, command and status topic is written RELIABLE / KEEP_LAST(100) /
+  TRANSIENT_LOCAL, so the recorder's reliable readers get every sample; depth 100 absorbs
+  bursts when a process is briefly descheduled. Transient local because DDS matching is not
+  symmetric: a reader can see a writer before that writer sees the reader, and a volatile
+  writer then sends the first samples to nobody. With transient local a recorder that matched
+  late still receives them; volatile readers such as rclpy's time source are unaffected.
+  The control loop's own readers (agents' sensor and link subscriptions, the simulator's cmd
+  ones) are BEST_EFFORT / VOLATILE by default (:func:`loop_reader_qos`, scenario key
+  ``timing.lockstep_delivery``): a step is computed only when its inputs are complete, and the
+  simulator re-sends an unanswered step, so the protocol repairs a lost sample and DDS need not
+  acknowledge each one (docs/design.md#qos).
 - realtime: sensor and link topics are BEST_EFFORT / KEEP_LAST(5) (sensor data: a late sample
   is worth less than the next one, and a lost one is covered by link_timeout); commands are
   RELIABLE / KEEP_LAST(5) (a command is small and worth delivering).
@@ -102,6 +106,20 @@ def sensor_qos(mode: str) -> QoSProfile:
 def command_qos(mode: str) -> QoSProfile:
     """QoS of ``cmd``."""
     return _profile(True, 100) if mode == "lockstep" else _profile(True, 5)  # realtime: a late joiner gets 5
+
+
+def loop_reader_qos(writer_qos: QoSProfile, mode: str, delivery: str) -> QoSProfile:
+    """QoS of a control-loop reader: an agent's sensor and link subscriptions, the simulator's cmd ones.
+
+    In lockstep with ``delivery`` ``best_effort`` the reader is BEST_EFFORT / VOLATILE at the
+    writer's depth: it sends no acknowledgements, so a sample costs one wake-up fewer at each
+    end, and a lost one is repaired by the lockstep re-send (docs/design.md#qos). The writers
+    stay RELIABLE / TRANSIENT_LOCAL, so the recorder's reliable readers still get every sample.
+    Otherwise (``reliable``, or realtime) the reader asks for what the writer offers.
+    """
+    if mode == "lockstep" and delivery == "best_effort":
+        return _profile(False, writer_qos.depth)
+    return writer_qos
 
 
 def record_qos() -> QoSProfile:

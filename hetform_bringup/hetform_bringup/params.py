@@ -120,7 +120,8 @@ def agent_parameters(scenario: Scenario, agent_id: int) -> dict[str, ParameterVa
     params.update(_gains(gains))
     params.update(_controller(controller))
     params.update({"linear_law": scenario.linear_law, "control_rate_hz": float(timing.control_rate_hz),
-                   "mode": timing.mode, "link_timeout_s": float(timing.link_timeout_s)})
+                   "mode": timing.mode, "lockstep_delivery": timing.lockstep_delivery,
+                   "link_timeout_s": float(timing.link_timeout_s)})
     if agent_id == LEADER_ID:
         params.update(_path(leader.path))
     return _ros(params)
@@ -168,6 +169,7 @@ def simulator_parameters(scenario: Scenario, participants: Sequence[str] | None 
         "control_rate_hz": float(timing.control_rate_hz),
         "max_substep_s": float(timing.max_substep_s),
         "mode": timing.mode,
+        "lockstep_delivery": timing.lockstep_delivery,
         "duration_s": float(timing.duration_s),
         "agent_timeout_s": float(timing.agent_timeout_s),
         "command_timeout_s": float(timing.command_timeout_s),

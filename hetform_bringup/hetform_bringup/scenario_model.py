@@ -286,6 +286,7 @@ class Timing:
     command_timeout_s: float
     on_command_timeout: Literal["zero", "hold"]
     startup_timeout_s: float
+    lockstep_delivery: Literal["best_effort", "reliable"]
 
     @property
     def period_s(self) -> float:

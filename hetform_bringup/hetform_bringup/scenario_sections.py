@@ -12,7 +12,7 @@ from typing import Any, Callable, Mapping
 
 
 from hetform_agent.common import (
-    COMMAND_TIMEOUT_PERIODS, LEADER_ID, LINK_TIMEOUT_PERIODS, MODES, Vec2, default_phi, is_number,
+    COMMAND_TIMEOUT_PERIODS, LEADER_ID, LINK_TIMEOUT_PERIODS, LOCKSTEP_DELIVERIES, MODES, Vec2, default_phi, is_number,
 )
 from hetform_agent.controller import (
     CONTROLLER_OPTIONS, CONTROLLER_PRESETS, DEFAULT_PRESET, LINEAR_LAWS, ControllerConfig,
@@ -97,7 +97,7 @@ class SectionParser(Reader):
     def timing(self, value: object) -> Timing | None:
         m = self.mapping(value, "timing", required=("duration_s",), optional=(
             "control_rate_hz", "mode", "link_timeout_s", "max_substep_s", "agent_timeout_s", "command_timeout_s",
-            "on_command_timeout", "startup_timeout_s"))
+            "on_command_timeout", "startup_timeout_s", "lockstep_delivery"))
         if m is None:
             return None
         duration = self.number(m["duration_s"], "timing.duration_s", positive=True) if "duration_s" in m else None
@@ -114,10 +114,12 @@ class SectionParser(Reader):
                                  COMMAND_TIMEOUT_ACTIONS) or "zero"
         startup_timeout = self.optional_number(m, "startup_timeout_s", "timing", DEFAULT_STARTUP_TIMEOUT_S,
                                                positive=True)
+        delivery = self.string(m.get("lockstep_delivery", LOCKSTEP_DELIVERIES[0]), "timing.lockstep_delivery",
+                               LOCKSTEP_DELIVERIES) or LOCKSTEP_DELIVERIES[0]
         if duration is None:
             return None
         return Timing(duration, rate, mode, link_timeout, substep, agent_timeout,  # type: ignore[arg-type]
-                      command_timeout, on_timeout, startup_timeout)
+                      command_timeout, on_timeout, startup_timeout, delivery)
 
     def vehicles(self, value: object) -> dict[str, VehicleSpec] | None:
         if not isinstance(value, dict) or not value:

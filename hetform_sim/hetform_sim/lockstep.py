@@ -24,6 +24,13 @@ class Poll:
     resend: list[int] = field(default_factory=list)
 
 
+START_RESEND_S = 0.05
+"""Re-send period of the first step [s]. The start gate sees every agent's endpoints from the
+simulator's side; an agent's best-effort readers may match the simulator's writers just after
+step 0 went out (or the simulator's cmd reader its writer), and that sample or answer is lost
+(docs/design.md#qos). Nobody has computed anything yet, so a quick re-send costs nothing."""
+
+
 class AnswerBook:
     """Who has answered the open step, and who is unresponsive.
 
@@ -32,13 +39,16 @@ class AnswerBook:
 
     :param agent_ids: every agent that answers steps.
     :param timeout_s: wall seconds a live agent may leave a step unanswered [s].
-    :param resend_s: wall period of re-publishing a step to agents that have not answered [s].
+    :param resend_s: wall period of re-publishing a step to agents that have not answered [s]
+        (the first step: the shorter of this and :data:`START_RESEND_S`).
     """
 
     def __init__(self, agent_ids: Iterable[int], timeout_s: float, resend_s: float) -> None:
         self.agent_ids = tuple(sorted(agent_ids))
         self.timeout_s = timeout_s
         self.resend_s = resend_s
+        self._period_s = resend_s
+        self._opened = 0
         self.unresponsive: set[int] = set()
         self.ever_unresponsive: set[int] = set()
         self._answered: set[int] = set()
@@ -49,6 +59,13 @@ class AnswerBook:
         """A new step was published at wall time ``now``: nobody has answered it yet."""
         self._answered.clear()
         self._opened_at = self._resent_at = now
+        self._opened += 1
+        self._period_s = self.resend_s if self._opened > 1 else min(self.resend_s, START_RESEND_S)
+
+    @property
+    def resend_period_s(self) -> float:
+        """The open step's re-send period [s]."""
+        return self._period_s
 
     def answer(self, agent_id: int, current: bool) -> tuple[bool, bool]:
         """Agent ``agent_id`` sent a command.
@@ -108,7 +125,7 @@ class AnswerBook:
             self.ever_unresponsive.add(agent_id)
             result.unresponsive.append((agent_id, reason))
         waiting = self.waiting()
-        if waiting and now - self._resent_at >= self.resend_s:
+        if waiting and now - self._resent_at >= self._period_s:
             self._resent_at = now
             result.resend = waiting
         return result

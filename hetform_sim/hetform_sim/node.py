@@ -101,6 +101,8 @@ _REJECT_LOG_S = 1.0
 """At most one rejected-command warning per agent per this many wall seconds [s]."""
 _OVERRUN_LOG_S = 1.0
 """At most one overrun warning per this many wall seconds [s]."""
+_RESEND_LOG_S = 1.0
+"""At most one re-send warning per this many wall seconds [s]."""
 
 # The default QoS-event handlers are waitables rebuilt into every wait set; on the per-step
 # topics they cost a third of the step rate, and all QoS comes from hetform_agent.topics anyway.
@@ -234,7 +236,7 @@ class SimulatorNode(Node):
         if LEADER_ID in world.agent_ids:
             self._gnss_out = (self.create_publisher(PointStamped, topics.GNSS_TOPIC, sensor_qos,
                                                     event_callbacks=topics.NO_PUBLISHER_EVENTS), gnss_message())
-        cmd_qos = topics.command_qos(mode)
+        cmd_qos = topics.loop_reader_qos(topics.command_qos(mode), mode, self.settings.lockstep_delivery)
         self._cmd_subs = {i: self.create_subscription(ControlInput, topics.cmd_topic(i), self._cmd_callback(i),
                                                       cmd_qos, event_callbacks=topics.NO_SUBSCRIPTION_EVENTS)
                           for i in world.agent_ids}
@@ -479,6 +481,12 @@ class SimulatorNode(Node):
                 self._mark_dead(agent_id, reason)
             for agent_id in poll.resend:
                 self._resend(agent_id)
+            if poll.resend:
+                # Step 0's are expected: an agent's reader may match just after it went out.
+                log = self.get_logger().info if self.steps == 0 else self.get_logger().warning
+                log(f"step {self.steps} (t = {self.world.t:.3f} s): no answer from agent(s) {poll.resend} within"
+                    f" {self._answers.resend_period_s:g} s, re-sent their samples ({self.resends} re-sends in all)",
+                    throttle_duration_sec=_RESEND_LOG_S)
             self._poll_participants(now, self._gate.ahead_limit(self.steps + 1))
             self._try_advance()
         elif self.phase is Phase.RUNNING:

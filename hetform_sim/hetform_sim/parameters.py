@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 from rcl_interfaces.msg import ParameterDescriptor
 
-from hetform_agent.common import COMMAND_TIMEOUT_PERIODS, LEADER_ID, MODES, is_number
+from hetform_agent.common import COMMAND_TIMEOUT_PERIODS, LEADER_ID, LOCKSTEP_DELIVERIES, MODES, is_number
 from hetform_agent.expression import ExpressionError
 from hetform_agent.offsets import Offset
 from hetform_agent.paths import PathError, make_path
@@ -47,6 +47,7 @@ class RunSettings:
     """How the node runs the world (everything that is not the world itself).
 
     :param mode: ``lockstep`` or ``realtime``.
+    :param lockstep_delivery: ``best_effort`` or ``reliable`` cmd readers in lockstep (docs/design.md#qos).
     :param duration_s: simulated time of the run [s].
     :param control_rate_hz: measurement and command rate [Hz].
     :param agent_timeout_s: lockstep: wall seconds before a silent agent is marked unresponsive.
@@ -58,6 +59,7 @@ class RunSettings:
     """
 
     mode: str
+    lockstep_delivery: str
     duration_s: float
     control_rate_hz: float
     agent_timeout_s: float
@@ -156,6 +158,10 @@ def read_settings(node: Node | Mapping[str, Any]) -> RunSettings:
     mode = read.text("mode", "lockstep")
     if mode not in MODES:
         raise SimulatorParameterError(f"parameter mode must be one of {', '.join(MODES)}, got {mode!r}")
+    delivery = read.text("lockstep_delivery", LOCKSTEP_DELIVERIES[0])
+    if delivery not in LOCKSTEP_DELIVERIES:
+        raise SimulatorParameterError(f"parameter lockstep_delivery must be one of {', '.join(LOCKSTEP_DELIVERIES)},"
+                                      f" got {delivery!r}")
     participants = read.texts("participants")
     for name in participants:
         if not _PARTICIPANT_NAME.match(name):
@@ -170,6 +176,7 @@ def read_settings(node: Node | Mapping[str, Any]) -> RunSettings:
         raise SimulatorParameterError(f"parameter markers_rate_hz must not be negative, got {markers_rate_hz:g}")
     return RunSettings(
         mode=mode,
+        lockstep_delivery=delivery,
         duration_s=_positive(read.number("duration_s"), "duration_s"),
         control_rate_hz=_positive(read.number("control_rate_hz", 100.0), "control_rate_hz"),
         agent_timeout_s=_positive(read.number("agent_timeout_s", 5.0), "agent_timeout_s"),

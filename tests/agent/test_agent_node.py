@@ -242,6 +242,7 @@ def test_realtime_mode_commands_on_each_own_motion(ros_context, executor):
     ({"gains.k1": -1.0}, "k1 must be > 0"),
     ({"gains.k1": "three"}, "parameter gains.k1 must be of type double"),
     ({"mode": "fast"}, "mode must be one of lockstep, realtime"),
+    ({"lockstep_delivery": "acked"}, "lockstep_delivery must be one of best_effort, reliable, got 'acked'"),
     ({"neighbors": [6, 5]}, "must be distinct ids >= 0 other than the agent's own 6"),
     ({"limits.actuator_max": [1.0]}, "limits.actuator_max must have 2 values"),
     ({"id": 7}, "parameter id = 7 does not match the node's agent id 6"),

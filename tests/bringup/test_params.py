@@ -107,7 +107,7 @@ def test_follower_parameters_of_example1_agent_6():
                 "neighbors": [1, 5], "weights": [0.4, 0.6],
                 "gains.lambda": -1.0, "gains.k1": 3.0, "gains.k2": 3.0, "gains.c": 3.0, "gains.phi": 0.05,
                 "gains.omega_min": 0.1, "linear_law": "remark3", "control_rate_hz": 100.0, "mode": "lockstep",
-                "link_timeout_s": 0.03, "controller.preset": DEFAULT_PRESET}
+                "lockstep_delivery": "best_effort", "link_timeout_s": 0.03, "controller.preset": DEFAULT_PRESET}
     offsets = {k: params.pop(k) for k in ("offsets_x", "offsets_y")}
     assert params == expected
     # d_6j(t) = R(0.5 t)(P_6 - P_j), P_6 = 9.434 at 54 deg, P_1 = 3 at 90 deg, P_5 = 3 at 18 deg
@@ -173,6 +173,7 @@ def test_simulator_parameters_of_example1():
     assert params["participants"] == ["recorder"] and params["duration_s"] == 45.0
     assert (params["seed"], params["max_substep_s"], params["agent_timeout_s"], params["startup_timeout_s"]) == (
         0, 0.01, 5.0, 60.0)
+    assert params["lockstep_delivery"] == "best_effort"
     assert not any(name.startswith(("agent_0.limits", "use_sim_time")) for name in params)
 
 

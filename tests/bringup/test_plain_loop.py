@@ -12,8 +12,14 @@ from hetform_bringup.scenario import load, resolve
 pytestmark = pytest.mark.slow
 
 
-def test_plain_loop_reproduces_the_in_process_lockstep_run(tmp_path, domain_id, capfd):
-    code = hetform(["run", "quickstart", "--in-process", "--duration", "3", "--run-dir", str(tmp_path / "run"),
+@pytest.mark.parametrize("delivery", ["best_effort", "reliable"])
+def test_plain_loop_reproduces_the_in_process_lockstep_run(tmp_path, domain_id, capfd, delivery):
+    """With either lockstep delivery (docs/design.md#qos): the lockstep protocol, not DDS, makes a step complete."""
+    scenario_file = tmp_path / "quickstart.yaml"
+    scenario_file.write_text(resolve("quickstart").read_text().replace(
+        "mode: lockstep}", f"mode: lockstep, lockstep_delivery: {delivery}}}"))
+    assert load(scenario_file).timing.lockstep_delivery == delivery
+    code = hetform(["run", str(scenario_file), "--in-process", "--duration", "3", "--run-dir", str(tmp_path / "run"),
                     "--domain", str(domain_id), "--topics", "/sim/ground_truth"])
     assert code == 0, capfd.readouterr().out
     recorded = load_run(tmp_path / "run" / "bag")

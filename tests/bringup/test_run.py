@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 import yaml
 from rclpy.node import Node
+from rclpy.qos import ReliabilityPolicy
 
 from hetform_bringup.cli import main as hetform
 from hetform_bringup.processes import process_exists
@@ -145,6 +146,12 @@ def test_live_graph_premise_then_ctrl_c_leaves_no_child(tmp_path, domain_id, ros
             assert wait_for(lambda: allowed <= subscriptions(i), 30), subscriptions(i)
             extra = subscriptions(i) - allowed - {"/parameter_events"}
             assert extra == set(), f"agent {i} subscribes to {extra}"
+        # The control loop's readers send no acknowledgements; the recorder's are reliable (docs/design.md#qos).
+        for topic, reader in (("/agent_1/motion", "/agent_1/controller"), ("/agent_2/cmd", "/sim/simulator")):
+            assert wait_for(lambda: len(probe.get_subscriptions_info_by_topic(topic)) >= 2, 30)
+            qos = {f"{e.node_namespace.rstrip('/')}/{e.node_name}": e.qos_profile.reliability
+                   for e in probe.get_subscriptions_info_by_topic(topic)}
+            assert qos == {reader: ReliabilityPolicy.BEST_EFFORT, "/hetform/recorder": ReliabilityPolicy.RELIABLE}, qos
         children = _children(proc.pid)
         assert len(children) >= 3 and all(process_exists(c) for c in children)
         assert wait_for(lambda: latest and latest[-1] >= 1, 60), "the run did not get under way"

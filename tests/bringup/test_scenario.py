@@ -176,6 +176,14 @@ def test_startup_timeout_key():
                      ) == ["t.yaml: timing.startup_timeout_s: must be positive, got 0"]
 
 
+def test_lockstep_delivery_defaults_to_best_effort_and_is_checked():
+    assert loads(MINIMAL).timing.lockstep_delivery == "best_effort"
+    sc = loads(MINIMAL.replace("timing: {duration_s: 5.0}", "timing: {duration_s: 5.0, lockstep_delivery: reliable}"))
+    assert sc.timing.lockstep_delivery == "reliable"
+    assert errors_of(MINIMAL.replace("timing: {duration_s: 5.0}", "timing: {duration_s: 5.0, lockstep_delivery: acked}")
+                     ) == ["t.yaml: timing.lockstep_delivery: unknown value 'acked' (known: best_effort, reliable)"]
+
+
 def test_defaults():
     sc = loads(MINIMAL)
     assert (sc.timing.control_rate_hz, sc.timing.mode, sc.linear_law) == (100.0, "lockstep", "remark3")

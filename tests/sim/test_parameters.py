@@ -32,6 +32,7 @@ def test_defaults_and_integer_values_are_accepted(ros_context):
     assert (settings.mode, settings.duration_s, settings.control_rate_hz) == ("lockstep", 2.0, 100.0)
     assert settings.steps == 200
     assert (settings.agent_timeout_s, settings.resend_s, settings.startup_timeout_s) == (5.0, 0.5, 60.0)
+    assert settings.lockstep_delivery == "best_effort"
     assert (settings.participant_window, settings.markers_every, settings.participants) == (20, 20, ())
     assert world.control_period_s == 0.01 and world.max_substep_s == 0.01 and world.seed == 0
     assert [a.id for a in world.agents] == [0, 1]
@@ -75,6 +76,7 @@ def test_faults_are_read_as_a_table(ros_context):
     ({"duration_s": "long"}, "parameter duration_s must be a finite number, got 'long'"),
     ({"duration_s": -1.0}, "parameter duration_s must be positive, got -1"),
     ({"mode": "fast"}, "parameter mode must be one of lockstep, realtime, got 'fast'"),
+    ({"lockstep_delivery": "fast"}, "parameter lockstep_delivery must be one of best_effort, reliable, got 'fast'"),
     ({"agent_1.vehicle.kind": "hovercraft"}, "parameter agent_1.vehicle.kind: unknown kind 'hovercraft'"),
     ({"agent_1.vehicle.m": -3.0}, "parameters agent_1.vehicle.*: diff_drive: m must be positive, got -3.0"),
     ({"agent_1.initial_pose": [0.0, 1.0]}, "parameter agent_1.initial_pose must be [x, y, theta]"),
