@@ -25,10 +25,14 @@ class Poll:
 
 
 START_RESEND_S = 0.05
-"""Re-send period of the first step [s]. The start gate sees every agent's endpoints from the
-simulator's side; an agent's best-effort readers may match the simulator's writers just after
-step 0 went out (or the simulator's cmd reader its writer), and that sample or answer is lost
-(docs/design.md#qos). Nobody has computed anything yet, so a quick re-send costs nothing."""
+"""Re-send period of the steps opened in the first :data:`START_WINDOW_S` of a run [s]. The
+start gate sees every agent's endpoints from the simulator's side; an agent's best-effort
+readers may match the simulator's writers just after step 0 went out (or the simulator's cmd
+reader its writer), and while the run's other participants still discover each other a few
+samples more were lost (docs/design.md#qos). A re-send after 50 ms instead of resend_s keeps
+such a loss from stalling the start."""
+START_WINDOW_S = 2.0
+"""Wall seconds after the first step during which steps are re-sent every START_RESEND_S [s]."""
 
 
 class AnswerBook:
@@ -40,7 +44,7 @@ class AnswerBook:
     :param agent_ids: every agent that answers steps.
     :param timeout_s: wall seconds a live agent may leave a step unanswered [s].
     :param resend_s: wall period of re-publishing a step to agents that have not answered [s]
-        (the first step: the shorter of this and :data:`START_RESEND_S`).
+        (in the first :data:`START_WINDOW_S`: the shorter of this and :data:`START_RESEND_S`).
     """
 
     def __init__(self, agent_ids: Iterable[int], timeout_s: float, resend_s: float) -> None:
@@ -48,7 +52,7 @@ class AnswerBook:
         self.timeout_s = timeout_s
         self.resend_s = resend_s
         self._period_s = resend_s
-        self._opened = 0
+        self._first_opened_at: float | None = None
         self.unresponsive: set[int] = set()
         self.ever_unresponsive: set[int] = set()
         self._answered: set[int] = set()
@@ -59,8 +63,10 @@ class AnswerBook:
         """A new step was published at wall time ``now``: nobody has answered it yet."""
         self._answered.clear()
         self._opened_at = self._resent_at = now
-        self._opened += 1
-        self._period_s = self.resend_s if self._opened > 1 else min(self.resend_s, START_RESEND_S)
+        if self._first_opened_at is None:
+            self._first_opened_at = now
+        starting = now - self._first_opened_at < START_WINDOW_S
+        self._period_s = min(self.resend_s, START_RESEND_S) if starting else self.resend_s
 
     @property
     def resend_period_s(self) -> float:

@@ -482,11 +482,7 @@ class SimulatorNode(Node):
             for agent_id in poll.resend:
                 self._resend(agent_id)
             if poll.resend:
-                # Step 0's are expected: an agent's reader may match just after it went out.
-                log = self.get_logger().info if self.steps == 0 else self.get_logger().warning
-                log(f"step {self.steps} (t = {self.world.t:.3f} s): no answer from agent(s) {poll.resend} within"
-                    f" {self._answers.resend_period_s:g} s, re-sent their samples ({self.resends} re-sends in all)",
-                    throttle_duration_sec=_RESEND_LOG_S)
+                self._log_resend(poll.resend)
             self._poll_participants(now, self._gate.ahead_limit(self.steps + 1))
             self._try_advance()
         elif self.phase is Phase.RUNNING:
@@ -494,6 +490,15 @@ class SimulatorNode(Node):
         elif self.phase is Phase.FINISHING:
             self._poll_participants(now, self.steps)
             self._check_finished()
+
+    def _log_resend(self, agents: list[int]) -> None:
+        text = (f"step {self.steps} (t = {self.world.t:.3f} s): no answer from agent(s) {agents} within"
+                f" {self._answers.resend_period_s:g} s, re-sent their samples ({self.resends} re-sends in all)")
+        # One call site per severity: rclpy's throttled logging refuses a call site that changes it.
+        if self.steps == 0:  # expected: an agent's reader may match just after step 0 went out
+            self.get_logger().info(text, throttle_duration_sec=_RESEND_LOG_S)
+        else:
+            self.get_logger().warning(text, throttle_duration_sec=_RESEND_LOG_S)
 
     def _poll_participants(self, now: float, required: int) -> None:
         gone = [n for n, sub in self._progress_subs.items() if sub.get_publisher_count() == 0]

@@ -21,7 +21,7 @@ def test_a_step_is_complete_once_every_live_agent_answered_it():
 
 def test_re_sends_go_to_the_silent_agents_once_per_period():
     book = AnswerBook([0, 1], timeout_s=5.0, resend_s=0.5)
-    book.open(-1.0)  # the first step is re-sent sooner (next test)
+    book.open(-2.0)  # steps of the first 2 s are re-sent sooner (next test)
     book.open(0.0)
     book.answer(0, True)
     assert book.poll(0.4).resend == []
@@ -106,14 +106,16 @@ def test_a_participant_that_left_is_given_up_when_it_blocks():
         ("recorder", "its progress publisher left the graph")]
 
 
-def test_the_first_step_is_re_sent_quickly_the_others_every_resend_s():
+def test_steps_of_the_first_two_seconds_are_re_sent_quickly_the_others_every_resend_s():
     book = AnswerBook([0, 1], timeout_s=5.0, resend_s=0.5)
     book.open(0.0)
     book.answer(0, True)
     assert book.poll(0.04).resend == [] and book.poll(0.05).resend == [1] and book.poll(0.1).resend == [1]
     book.answer(1, True)
-    book.open(0.2)
-    assert book.poll(0.65).resend == [] and book.poll(0.75).resend == [0, 1]
+    book.open(1.9)  # still in START_WINDOW_S
+    assert book.resend_period_s == 0.05 and book.poll(1.95).resend == [0, 1]
+    book.open(2.0)
+    assert book.poll(2.45).resend == [] and book.poll(2.5).resend == [0, 1] and book.resend_period_s == 0.5
     short = AnswerBook([0], 5.0, resend_s=0.01)
     short.open(0.0)
-    assert short.resend_period_s == 0.01 and book.resend_period_s == 0.5  # a shorter resend_s is kept
+    assert short.resend_period_s == 0.01  # a shorter resend_s is kept

@@ -189,8 +189,19 @@ def test_an_agent_that_recovers_is_waited_for_again():
 def test_a_lost_step_message_is_re_sent_and_answered():
     result = run(chain(0.2, resend_s=0.2), lambda c: chain_agents(c, agent_2={"drop_first": 1}))
     assert result.sim.outcome.exit_code == EXIT_OK
-    assert result.sim.resends == 1 and result.sim.unresponsive == set()
+    # Step 0 is re-sent every 50 ms (docs/design.md#qos): a slow first write re-sends it to the others too.
+    assert result.sim.resends >= 1 and result.sim.unresponsive == set()
     assert result.agents[2].answered == 20
+
+
+def test_re_sends_of_step_0_and_of_a_later_step_are_logged_and_the_run_completes():
+    """Step 0's re-send is logged at info, a later one as a warning: rclpy refuses a throttled
+    call site whose severity changes, which once ended the simulator at its first later re-send."""
+    result = run(chain(0.3, agent_timeout_s=0.2), lambda c: chain_agents(c, agent_2={
+        "drop_first": 1, "silent": (0.1, 0.11)}))
+    assert result.sim.outcome.exit_code == EXIT_OK
+    assert result.sim.resends >= 2 and result.sim.unresponsive == {2}  # given up at 0.10, revived at 0.11
+    assert result.agents[2].answered == 29
 
 
 def test_broken_edge_delivers_nothing_after_the_break_and_nothing_else_changes():
