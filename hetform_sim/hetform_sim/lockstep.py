@@ -51,7 +51,6 @@ class AnswerBook:
         self.agent_ids = tuple(sorted(agent_ids))
         self.timeout_s = timeout_s
         self.resend_s = resend_s
-        self._period_s = resend_s
         self._first_opened_at: float | None = None
         self.unresponsive: set[int] = set()
         self.ever_unresponsive: set[int] = set()
@@ -65,13 +64,13 @@ class AnswerBook:
         self._opened_at = self._resent_at = now
         if self._first_opened_at is None:
             self._first_opened_at = now
-        starting = now - self._first_opened_at < START_WINDOW_S
-        self._period_s = min(self.resend_s, START_RESEND_S) if starting else self.resend_s
 
     @property
     def resend_period_s(self) -> float:
         """The open step's re-send period [s]."""
-        return self._period_s
+        first = self._first_opened_at
+        starting = first is not None and self._opened_at - first < START_WINDOW_S
+        return min(self.resend_s, START_RESEND_S) if starting else self.resend_s
 
     def answer(self, agent_id: int, current: bool) -> tuple[bool, bool]:
         """Agent ``agent_id`` sent a command.
@@ -131,7 +130,7 @@ class AnswerBook:
             self.ever_unresponsive.add(agent_id)
             result.unresponsive.append((agent_id, reason))
         waiting = self.waiting()
-        if waiting and now - self._resent_at >= self._period_s:
+        if waiting and now - self._resent_at >= self.resend_period_s:
             self._resent_at = now
             result.resend = waiting
         return result
