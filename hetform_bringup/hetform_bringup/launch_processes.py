@@ -21,7 +21,7 @@ from .params import SIMULATOR_NODE, agent_node_name
 
 
 RECORDER_NICENESS = 10
-"""The recorder process's nice value in a realtime run (docs/realtime.md#recording)."""
+"""The recorder process's nice value, in both modes (docs/realtime.md#recording)."""
 
 
 FIRST_NODES_WAIT_S = 20.0
@@ -117,9 +117,9 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     code = EXIT_OK
     try:
         if plan.bag is not None:
-            # Realtime: the recorder buffers, the control loop cannot wait; it yields the CPU to it.
+            # The recorder buffers and the control loop cannot: it takes the cores the loop leaves idle.
             group.start("recorder", argv_of("recorder", node_argv("recorder", plan)), logs / "recorder.log",
-                        niceness=RECORDER_NICENESS if scenario.timing.mode == "realtime" else 0)
+                        niceness=RECORDER_NICENESS)
         sim = group.start("sim", argv_of("sim", node_argv("sim", plan)), logs / "sim.log")
         _await_in_graph(node, slices, [SIMULATOR_NODE] + ([RECORDER_NODE] if plan.bag is not None else []))
         for agent in scenario.node_ids:

@@ -55,6 +55,14 @@ def cmdline(pid: int) -> str:
         return ""
 
 
+def niceness(pid: int) -> int | None:
+    """The nice value of a process (field 19 of /proc/<pid>/stat), None once it is gone."""
+    try:
+        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[16])
+    except (OSError, IndexError, ValueError):
+        return None
+
+
 def command_stamps(bag: Path, agent_id: int) -> tuple[int, list[int]]:
     """(messages recorded on /agent_<id>/cmd, the distinct stamps they answer, in order) [ns].
 

@@ -20,12 +20,13 @@ from rclpy.node import Node
 from rclpy.qos import ReliabilityPolicy
 
 from hetform_bringup.cli import main as hetform
+from hetform_bringup.launch_processes import RECORDER_NICENESS
 from hetform_bringup.processes import process_exists
 from hetform_bringup.report import load_run
 from hetform_bringup.plain_loop import run_scenario
 from hetform_bringup.scenario import load, resolve
 from hetform_bringup.testing import wait_for
-from launched import children as _children, cmdline as _cmdline, command_stamps, launch as _launch
+from launched import children as _children, cmdline as _cmdline, command_stamps, launch as _launch, niceness
 
 pytestmark = [pytest.mark.timeout(300), pytest.mark.slow]
 
@@ -154,6 +155,15 @@ def test_live_graph_premise_then_ctrl_c_leaves_no_child(tmp_path, domain_id, ros
             assert qos == {reader: ReliabilityPolicy.BEST_EFFORT, "/hetform/recorder": ReliabilityPolicy.RELIABLE}, qos
         children = _children(proc.pid)
         assert len(children) >= 3 and all(process_exists(c) for c in children)
+        # Lockstep too: the recorder yields the cores to the control loop (docs/realtime.md#recording).
+        def kind(pid: int) -> str:
+            command = _cmdline(pid)
+            return "recorder" if " node recorder " in command else command.split(" -m ")[1].split()[0]
+
+        own = os.nice(0)
+        nice = {kind(c): niceness(c) for c in children if " -m " in _cmdline(c)}
+        assert nice == {"recorder": min(19, own + RECORDER_NICENESS), "hetform_sim.node": own,
+                        "hetform_agent.node": own}, nice
         assert wait_for(lambda: latest and latest[-1] >= 1, 60), "the run did not get under way"
     finally:
         proc.send_signal(signal.SIGINT)
