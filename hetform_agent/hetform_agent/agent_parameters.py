@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any, Mapping
 
-from .common import LEADER_ID, LINK_TIMEOUT_PERIODS, LOCKSTEP_DELIVERIES, MODES, default_phi
+from .common import DEFAULT_CONTROL_RATE_HZ, LEADER_ID, LINK_TIMEOUT_PERIODS, LOCKSTEP_DELIVERIES, MODES, default_phi
 from .controller import (
     CONTROLLER_OPTIONS, CONTROLLER_PRESETS, DEFAULT_PRESET, ControllerConfig, ControllerConfigError, controller_preset,
 )
@@ -43,7 +43,7 @@ PARAMETERS: tuple[tuple[str, str, Any, str], ...] = (
     ("gains.omega_min", "double", _CONFIG_DEFAULTS["omega_min"],
      "linear_law 'paper': |omega| below which Remark 3 is used [rad/s]"),
     ("linear_law", "string", _CONFIG_DEFAULTS["linear_law"], "'remark3' (default) or 'paper' (Eq. 25)"),
-    ("control_rate_hz", "double", 100.0, "control rate [Hz] (h of the sampled laws)"),
+    ("control_rate_hz", "double", DEFAULT_CONTROL_RATE_HZ, "control rate [Hz] (h of the sampled laws)"),
     ("mode", "string", "lockstep", f"one of {', '.join(MODES)} (docs/design.md#time)"),
     ("lockstep_delivery", "string", LOCKSTEP_DELIVERIES[0],
      f"sensor and link readers in lockstep: {', '.join(LOCKSTEP_DELIVERIES)} (docs/design.md#qos)"),

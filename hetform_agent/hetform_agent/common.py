@@ -11,6 +11,14 @@ LEADER_ID = 0
 """The leader's agent id: it alone tracks the path reference (docs/design.md#graph)."""
 MODES = ("lockstep", "realtime")
 """Timing modes of a run (docs/design.md#time)."""
+DEFAULT_CONTROL_RATE_HZ = 100.0
+"""The control rate of a run whose scenario gives none (``timing.control_rate_hz``) [Hz]."""
+DEFAULT_AGENT_TIMEOUT_S = 5.0
+"""How long the simulator waits for an agent's answer before it gives up on the agent [s]."""
+DEFAULT_STARTUP_TIMEOUT_S = 60.0
+"""How long the simulator's start gate waits for every agent and participant [s]."""
+DEFAULT_MARKERS_RATE_HZ = 5.0
+"""The rate of ``/sim/markers`` (0: none) [Hz]."""
 LOCKSTEP_DELIVERIES = ("best_effort", "reliable")
 """How a lockstep step's samples reach the agents and their commands the simulator
 (``timing.lockstep_delivery``, docs/design.md#qos): the first is the default."""

@@ -21,11 +21,11 @@ from pathlib import Path
 
 import yaml
 
-from hetform_agent.common import default_phi
+from hetform_agent.common import DEFAULT_AGENT_TIMEOUT_S, DEFAULT_CONTROL_RATE_HZ, default_phi
 
 from .scenario_model import (
-    Agent, Bounds, CURRENT_KEY, ControllerSpec, DEFAULT_AGENT_TIMEOUT_S, DEFAULT_CONTROL_RATE_HZ, DEFAULT_GAINS,
-    DEFAULT_MAX_SUBSTEP_S, DEFAULT_OMEGA_MAX_RAD_S, DISTURBANCE_KEYS, Disturbance, FAULT_TYPES, Fault, GAIN_KEYS,
+    Agent, Bounds, CURRENT_KEY, ControllerSpec, DEFAULT_GAINS, DEFAULT_MAX_SUBSTEP_S,
+    DEFAULT_OMEGA_MAX_RAD_S, DISTURBANCE_KEYS, Disturbance, FAULT_TYPES, Fault, GAIN_KEYS,
     Gains, LOS_KEYS, Leader, Level, NOISE_KEYS, Neighbor, OffsetSpec, PATH_TYPES, PathSpec, Pattern, Pose, Problem,
     Record, STOP_AGENT, Scenario, ScenarioError, Simulation, Timing, VehicleSpec,
 )

@@ -25,9 +25,6 @@ from hetform_sim.world_config import NO_NOISE, SensorNoise
 Level = Literal["error", "warning"]
 Pose = tuple[float, float, float]
 
-DEFAULT_CONTROL_RATE_HZ = 100.0
-DEFAULT_AGENT_TIMEOUT_S = 5.0
-DEFAULT_STARTUP_TIMEOUT_S = 60.0
 DEFAULT_MAX_SUBSTEP_S = MAX_SUBSTEP_S  # the plant's own default (one home)
 DEFAULT_OMEGA_MAX_RAD_S = 2.0
 """omega_M of Sec. 4 (|omega_i| <= omega_M) for the k1 condition when a scenario gives none."""

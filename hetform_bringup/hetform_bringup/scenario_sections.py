@@ -12,7 +12,9 @@ from typing import Any, Callable, Mapping
 
 
 from hetform_agent.common import (
-    COMMAND_TIMEOUT_PERIODS, LEADER_ID, LINK_TIMEOUT_PERIODS, LOCKSTEP_DELIVERIES, MODES, Vec2, default_phi, is_number,
+    COMMAND_TIMEOUT_PERIODS, DEFAULT_AGENT_TIMEOUT_S, DEFAULT_CONTROL_RATE_HZ, DEFAULT_MARKERS_RATE_HZ,
+    DEFAULT_STARTUP_TIMEOUT_S, LEADER_ID, LINK_TIMEOUT_PERIODS, LOCKSTEP_DELIVERIES, MODES, Vec2, default_phi,
+    is_number,
 )
 from hetform_agent.controller import (
     CONTROLLER_OPTIONS, CONTROLLER_PRESETS, DEFAULT_PRESET, LINEAR_LAWS, ControllerConfig,
@@ -26,9 +28,8 @@ from hetform_agent.vehicles import VEHICLE_KINDS, VehicleParameterError, make_ve
 from hetform_sim.world_config import COMMAND_TIMEOUT_ACTIONS, MAX_SPEED_MPS, NOISE_PRESETS, SensorNoise
 
 from .scenario_model import (
-    Agent, Bounds, CURRENT_KEY, ControllerSpec, DEFAULT_AGENT_TIMEOUT_S, DEFAULT_STARTUP_TIMEOUT_S,
-    DEFAULT_CONTROL_RATE_HZ, DEFAULT_GAINS, DEFAULT_MAX_SUBSTEP_S, DEFAULT_OMEGA_MAX_RAD_S, DISTURBANCE_KEYS,
-    Disturbance, FAULT_TYPES, Fault, GAIN_KEYS, Gains, Leader, NOISE_KEYS, Neighbor,
+    Agent, Bounds, CURRENT_KEY, ControllerSpec, DEFAULT_GAINS, DEFAULT_MAX_SUBSTEP_S, DEFAULT_OMEGA_MAX_RAD_S,
+    DISTURBANCE_KEYS, Disturbance, FAULT_TYPES, Fault, GAIN_KEYS, Gains, Leader, NOISE_KEYS, Neighbor,
     OffsetSpec, PATH_TYPES, PathSpec, Pattern, Pose, Record, STOP_AGENT, Scenario, Simulation, Timing,
     VehicleSpec,
 )
@@ -683,7 +684,8 @@ class SectionParser(Reader):
             return None
         seed = self.integer(m["seed"], "simulation.seed", minimum=0) if "seed" in m else 0
         max_speed = self.optional_number(m, "max_speed_mps", "simulation", MAX_SPEED_MPS, positive=True)
-        markers = self.optional_number(m, "markers_rate_hz", "simulation", 5.0, nonnegative=True)
+        markers = self.optional_number(m, "markers_rate_hz", "simulation", DEFAULT_MARKERS_RATE_HZ,
+                                       nonnegative=True)
         return None if seed is None else Simulation(seed, max_speed, markers)
 
     def record(self, value: object) -> Record | None:

@@ -17,7 +17,9 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 from rcl_interfaces.msg import ParameterDescriptor
 
-from hetform_agent.common import COMMAND_TIMEOUT_PERIODS, LEADER_ID, LOCKSTEP_DELIVERIES, MODES, is_number
+from hetform_agent.common import (COMMAND_TIMEOUT_PERIODS, DEFAULT_AGENT_TIMEOUT_S, DEFAULT_CONTROL_RATE_HZ,
+                                  DEFAULT_MARKERS_RATE_HZ, DEFAULT_STARTUP_TIMEOUT_S, LEADER_ID, LOCKSTEP_DELIVERIES,
+                                  MODES, is_number)
 from hetform_agent.expression import ExpressionError
 from hetform_agent.offsets import Offset
 from hetform_agent.paths import PathError, make_path
@@ -171,17 +173,17 @@ def read_settings(node: Node | Mapping[str, Any]) -> RunSettings:
     window = read.integer("participant_window", 20)
     if window < 1:
         raise SimulatorParameterError(f"parameter participant_window must be at least 1, got {window}")
-    markers_rate_hz = read.number("markers_rate_hz", 5.0)
+    markers_rate_hz = read.number("markers_rate_hz", DEFAULT_MARKERS_RATE_HZ)
     if markers_rate_hz < 0.0:
         raise SimulatorParameterError(f"parameter markers_rate_hz must not be negative, got {markers_rate_hz:g}")
     return RunSettings(
         mode=mode,
         lockstep_delivery=delivery,
         duration_s=_positive(read.number("duration_s"), "duration_s"),
-        control_rate_hz=_positive(read.number("control_rate_hz", 100.0), "control_rate_hz"),
-        agent_timeout_s=_positive(read.number("agent_timeout_s", 5.0), "agent_timeout_s"),
+        control_rate_hz=_positive(read.number("control_rate_hz", DEFAULT_CONTROL_RATE_HZ), "control_rate_hz"),
+        agent_timeout_s=_positive(read.number("agent_timeout_s", DEFAULT_AGENT_TIMEOUT_S), "agent_timeout_s"),
         resend_s=_positive(read.number("resend_s", 0.5), "resend_s"),
-        startup_timeout_s=_positive(read.number("startup_timeout_s", 60.0), "startup_timeout_s"),
+        startup_timeout_s=_positive(read.number("startup_timeout_s", DEFAULT_STARTUP_TIMEOUT_S), "startup_timeout_s"),
         participant_window=window,
         markers_rate_hz=markers_rate_hz,
         participants=participants)
