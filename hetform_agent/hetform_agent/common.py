@@ -17,6 +17,8 @@ DEFAULT_AGENT_TIMEOUT_S = 5.0
 """How long the simulator waits for an agent's answer before it gives up on the agent [s]."""
 DEFAULT_STARTUP_TIMEOUT_S = 60.0
 """How long the simulator's start gate waits for every agent and participant [s]."""
+DEFAULT_RESEND_S = 0.5
+"""Lockstep: how long after it went out the simulator re-sends a step that an agent left unanswered [s]."""
 DEFAULT_MARKERS_RATE_HZ = 5.0
 """The rate of ``/sim/markers`` (0: none) [Hz]."""
 LOCKSTEP_DELIVERIES = ("best_effort", "reliable")

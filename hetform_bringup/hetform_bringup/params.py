@@ -175,6 +175,7 @@ def simulator_parameters(scenario: Scenario, participants: Sequence[str] | None 
         "command_timeout_s": float(timing.command_timeout_s),
         "on_command_timeout": timing.on_command_timeout,
         "startup_timeout_s": float(timing.startup_timeout_s),
+        "resend_s": float(timing.resend_s),
         "max_speed_mps": float(scenario.simulation.max_speed_mps),
         "markers_rate_hz": float(scenario.simulation.markers_rate_hz),
         "participants": [str(p) for p in participants],

@@ -284,6 +284,7 @@ class Timing:
     on_command_timeout: Literal["zero", "hold"]
     startup_timeout_s: float
     lockstep_delivery: Literal["best_effort", "reliable"]
+    resend_s: float
 
     @property
     def period_s(self) -> float:

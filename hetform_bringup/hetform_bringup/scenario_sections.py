@@ -13,8 +13,8 @@ from typing import Any, Callable, Mapping
 
 from hetform_agent.common import (
     COMMAND_TIMEOUT_PERIODS, DEFAULT_AGENT_TIMEOUT_S, DEFAULT_CONTROL_RATE_HZ, DEFAULT_MARKERS_RATE_HZ,
-    DEFAULT_STARTUP_TIMEOUT_S, LEADER_ID, LINK_TIMEOUT_PERIODS, LOCKSTEP_DELIVERIES, MODES, Vec2, default_phi,
-    is_number,
+    DEFAULT_RESEND_S, DEFAULT_STARTUP_TIMEOUT_S, LEADER_ID, LINK_TIMEOUT_PERIODS, LOCKSTEP_DELIVERIES, MODES, Vec2,
+    default_phi, is_number,
 )
 from hetform_agent.controller import (
     CONTROLLER_OPTIONS, CONTROLLER_PRESETS, DEFAULT_PRESET, LINEAR_LAWS, ControllerConfig,
@@ -98,7 +98,7 @@ class SectionParser(Reader):
     def timing(self, value: object) -> Timing | None:
         m = self.mapping(value, "timing", required=("duration_s",), optional=(
             "control_rate_hz", "mode", "link_timeout_s", "max_substep_s", "agent_timeout_s", "command_timeout_s",
-            "on_command_timeout", "startup_timeout_s", "lockstep_delivery"))
+            "on_command_timeout", "startup_timeout_s", "lockstep_delivery", "resend_s"))
         if m is None:
             return None
         duration = self.number(m["duration_s"], "timing.duration_s", positive=True) if "duration_s" in m else None
@@ -117,10 +117,11 @@ class SectionParser(Reader):
                                                positive=True)
         delivery = self.string(m.get("lockstep_delivery", LOCKSTEP_DELIVERIES[0]), "timing.lockstep_delivery",
                                LOCKSTEP_DELIVERIES) or LOCKSTEP_DELIVERIES[0]
+        resend = self.optional_number(m, "resend_s", "timing", DEFAULT_RESEND_S, positive=True)
         if duration is None:
             return None
         return Timing(duration, rate, mode, link_timeout, substep, agent_timeout,  # type: ignore[arg-type]
-                      command_timeout, on_timeout, startup_timeout, delivery)
+                      command_timeout, on_timeout, startup_timeout, delivery, resend)
 
     def vehicles(self, value: object) -> dict[str, VehicleSpec] | None:
         if not isinstance(value, dict) or not value:

@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping
 from rcl_interfaces.msg import ParameterDescriptor
 
 from hetform_agent.common import (COMMAND_TIMEOUT_PERIODS, DEFAULT_AGENT_TIMEOUT_S, DEFAULT_CONTROL_RATE_HZ,
-                                  DEFAULT_MARKERS_RATE_HZ, DEFAULT_STARTUP_TIMEOUT_S, LEADER_ID, LOCKSTEP_DELIVERIES,
-                                  MODES, is_number)
+                                  DEFAULT_MARKERS_RATE_HZ, DEFAULT_RESEND_S, DEFAULT_STARTUP_TIMEOUT_S, LEADER_ID,
+                                  LOCKSTEP_DELIVERIES, MODES, is_number)
 from hetform_agent.expression import ExpressionError
 from hetform_agent.offsets import Offset
 from hetform_agent.paths import PathError, make_path
@@ -182,7 +182,7 @@ def read_settings(node: Node | Mapping[str, Any]) -> RunSettings:
         duration_s=_positive(read.number("duration_s"), "duration_s"),
         control_rate_hz=_positive(read.number("control_rate_hz", DEFAULT_CONTROL_RATE_HZ), "control_rate_hz"),
         agent_timeout_s=_positive(read.number("agent_timeout_s", DEFAULT_AGENT_TIMEOUT_S), "agent_timeout_s"),
-        resend_s=_positive(read.number("resend_s", 0.5), "resend_s"),
+        resend_s=_positive(read.number("resend_s", DEFAULT_RESEND_S), "resend_s"),
         startup_timeout_s=_positive(read.number("startup_timeout_s", DEFAULT_STARTUP_TIMEOUT_S), "startup_timeout_s"),
         participant_window=window,
         markers_rate_hz=markers_rate_hz,

@@ -173,7 +173,7 @@ def test_simulator_parameters_of_example1():
     assert params["participants"] == ["recorder"] and params["duration_s"] == 45.0
     assert (params["seed"], params["max_substep_s"], params["agent_timeout_s"], params["startup_timeout_s"]) == (
         0, 0.01, 5.0, 60.0)
-    assert params["lockstep_delivery"] == "best_effort"
+    assert params["lockstep_delivery"] == "best_effort" and params["resend_s"] == 0.5
     assert not any(name.startswith(("agent_0.limits", "use_sim_time")) for name in params)
 
 

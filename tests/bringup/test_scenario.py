@@ -176,6 +176,17 @@ def test_startup_timeout_key():
                      ) == ["t.yaml: timing.startup_timeout_s: must be positive, got 0"]
 
 
+def test_resend_key_reaches_the_simulators_settings():
+    from hetform_bringup.params import simulator_parameters
+    from hetform_sim.parameters import read_settings
+
+    sc = loads(MINIMAL.replace("timing: {duration_s: 5.0}", "timing: {duration_s: 5.0, resend_s: 0.2}"))
+    assert sc.timing.resend_s == 0.2 and loads(MINIMAL).timing.resend_s == 0.5
+    assert read_settings(simulator_parameters(sc, participants=[])).resend_s == 0.2
+    assert errors_of(MINIMAL.replace("timing: {duration_s: 5.0}", "timing: {duration_s: 5.0, resend_s: -1}")
+                     ) == ["t.yaml: timing.resend_s: must be positive, got -1"]
+
+
 def test_lockstep_delivery_defaults_to_best_effort_and_is_checked():
     assert loads(MINIMAL).timing.lockstep_delivery == "best_effort"
     sc = loads(MINIMAL.replace("timing: {duration_s: 5.0}", "timing: {duration_s: 5.0, lockstep_delivery: reliable}"))
