@@ -148,11 +148,14 @@ def test_live_graph_premise_then_ctrl_c_leaves_no_child(tmp_path, domain_id, ros
             extra = subscriptions(i) - allowed - {"/parameter_events"}
             assert extra == set(), f"agent {i} subscribes to {extra}"
         # The control loop's readers send no acknowledgements; the recorder's are reliable (docs/design.md#qos).
+        def readers(topic: str) -> dict[str, ReliabilityPolicy]:
+            return {f"{e.node_namespace.rstrip('/')}/{e.node_name}": e.qos_profile.reliability
+                    for e in probe.get_subscriptions_info_by_topic(topic)}
+
         for topic, reader in (("/agent_1/motion", "/agent_1/controller"), ("/agent_2/cmd", "/sim/simulator")):
-            assert wait_for(lambda: len(probe.get_subscriptions_info_by_topic(topic)) >= 2, 30)
-            qos = {f"{e.node_namespace.rstrip('/')}/{e.node_name}": e.qos_profile.reliability
-                   for e in probe.get_subscriptions_info_by_topic(topic)}
-            assert qos == {reader: ReliabilityPolicy.BEST_EFFORT, "/hetform/recorder": ReliabilityPolicy.RELIABLE}, qos
+            expected = {reader: ReliabilityPolicy.BEST_EFFORT, "/hetform/recorder": ReliabilityPolicy.RELIABLE}
+            # An endpoint can be discovered before its node's name (_NODE_NAME_UNKNOWN_): wait for both.
+            assert wait_for(lambda: readers(topic) == expected, 30), readers(topic)
         children = _children(proc.pid)
         assert len(children) >= 3 and all(process_exists(c) for c in children)
         # Lockstep too: the recorder yields the cores to the control loop (docs/realtime.md#recording).
