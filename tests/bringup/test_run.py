@@ -164,9 +164,12 @@ def test_live_graph_premise_then_ctrl_c_leaves_no_child(tmp_path, domain_id, ros
             return "recorder" if " node recorder " in command else command.split(" -m ")[1].split()[0]
 
         own = os.nice(0)
-        nice = {kind(c): niceness(c) for c in children if " -m " in _cmdline(c)}
-        assert nice == {"recorder": min(19, own + RECORDER_NICENESS), "hetform_sim.node": own,
-                        "hetform_agent.node": own}, nice
+        nice: dict[str, set[int | None]] = {}
+        for child in children:
+            if " -m " in _cmdline(child):
+                nice.setdefault(kind(child), set()).add(niceness(child))
+        assert nice == {"recorder": {min(19, own + RECORDER_NICENESS)}, "hetform_sim.node": {own},
+                        "hetform_agent.node": {own}}, nice
         assert wait_for(lambda: latest and latest[-1] >= 1, 60), "the run did not get under way"
     finally:
         proc.send_signal(signal.SIGINT)
