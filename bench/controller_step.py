@@ -25,6 +25,7 @@ from hetform_agent.paths import REFERENCE_ID, reference_sample
 from hetform_bringup.plain_loop import build, lockstep_samples
 from hetform_bringup.scenario import load, resolve
 from hetform_sim.plant import integrate
+from machine import speed_line
 
 
 def time_scenario(name: str, preset: str, duration_s: float) -> tuple[dict[str, list[int]], dict[str, list[int]]]:
@@ -77,6 +78,7 @@ def main() -> None:
     args = parser.parse_args()
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}; {args.duration:g} s per run; "
           "microseconds, median / p99 over every agent of the kind and every step")
+    print(speed_line())
     print(f"| {'scenario':<20} | {'preset':<8} | {'vehicle kind':<16} | {'controller step':>17} | {'plant step':>17} |")
     print(f"|{'-' * 22}|{'-' * 10}|{'-' * 18}|{'-' * 19}|{'-' * 19}|")
     for name in args.scenarios.split(","):

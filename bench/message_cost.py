@@ -23,6 +23,8 @@ import subprocess
 import sys
 import time
 
+from machine import speed_line
+
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 ECHO_TOPIC, BACK_TOPIC = "/bench/message_cost/ping", "/bench/message_cost/pong"
@@ -156,6 +158,7 @@ def main() -> None:
     scenario = load(resolve(args.scenario))
     vehicles = len(scenario.ids)
     print(f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
+    print(speed_line())
     print(f"{'message':28s} {'construct':>10s} {'serialize':>10s} {'deserialize':>12s}   [us, median]")
     for name, construct, serialize, deserialize in message_table(vehicles):
         print(f"{name:28s} {construct:10.1f} {serialize:10.1f} {deserialize:12.1f}")

@@ -28,6 +28,7 @@ from hetform_bringup.bag import BagReader
 from hetform_bringup.check import load_checked
 from hetform_bringup.latency import LatencyStats, bag_latencies
 from hetform_bringup.scenario import resolve
+from machine import speed_line
 
 
 def hetform_run(scenario: str, run_dir: Path, args: list[str], topics: list[str], domain: int) -> tuple[str, float]:
@@ -60,6 +61,7 @@ def main() -> None:
     topics = ["/sim/ground_truth"] + [f"/agent_{i}/{kind}" for i in agents for kind in ("motion", "cmd")]
     print(f"{args.scenario}, {args.duration:g} s per run, {len(agents)} agent nodes; load: "
           f"{', '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(speed_line())
     truths = {}
     with tempfile.TemporaryDirectory() as tmp:
         for mode in MODES:

@@ -21,7 +21,7 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
-from run_rtf import python_loop_s
+from machine import speed_line
 
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
 SAMPLE_PERIOD_S = 0.2
@@ -102,7 +102,7 @@ def main() -> None:
         mode = "realtime" if args.realtime else "lockstep"
         recording = "on" if args.record else "off"
         print(f"{args.scenario}: {args.duration:g} s simulated, {layout}, {mode}, recording {recording}")
-        print(f"  machine speed: 1e7 Python additions in {python_loop_s():.2f} s")
+        print(f"  {speed_line()}")
         out, totals = measure(argv)
     rtf = re.search(r"^real-time factor: ([\d.]+)x", out, re.M)
     steps = re.search(r"^\w+: (\d+) steps of ([\d.]+) ms", out, re.M)

@@ -25,19 +25,7 @@ import time
 
 from hetform_bringup.plain_loop import run_scenario
 from hetform_bringup.scenario import load, resolve
-
-
-def python_loop_s() -> float:
-    """Wall seconds of 1e7 integer additions in a Python loop: this machine's speed right now.
-
-    The same VM ran the same code at 8.9x without ROS on one day and at 4.6x on another, so an
-    RTF means something only next to this figure (or next to a run taken back to back).
-    """
-    start = time.perf_counter()
-    total = 0
-    for i in range(10_000_000):
-        total += i
-    return time.perf_counter() - start
+from machine import speed_line
 
 
 def run_summary(scenario: str, duration: float | None, in_process: bool, record: bool, domain: int,
@@ -102,7 +90,7 @@ def main() -> None:
     print(f"{args.scenario}: {len(scenario.node_ids)} agent nodes, {scenario.timing.control_rate_hz:g} Hz lockstep, "
           f"{args.duration or scenario.timing.duration_s:g} s simulated, recording {'on' if args.record else 'off'}, "
           f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f}")
-    print(f"  machine speed: 1e7 Python additions in {python_loop_s():.2f} s (quote it with the RTFs)")
+    print(f"  {speed_line()}")
     start = time.perf_counter()
     result = run_scenario(scenario, duration_s=args.duration)
     print(f"  without ROS (same maths, one loop): RTF {result.t[-1] / result.wall_s:6.2f}x")

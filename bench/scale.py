@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from hetform_bringup.generate import ring_formation
+from machine import speed_line
 
 _RTF = re.compile(r"achieved real-time factor ([0-9.]+)x")
 _OVERRUNS = re.compile(r"^overruns .*?: (\d+) \(([0-9.]+) % of steps\)")
@@ -121,6 +122,7 @@ def main() -> None:
     duration = args.duration or (20.0 if args.full else 5.0)
     print(f"{os.cpu_count()} cores, load average at start {os.getloadavg()[0]:.2f}; {duration:g} s simulated at 100 Hz,"
           " no recording")
+    print(speed_line())
     print("| N | lockstep in-process RTF | lockstep process/node RTF | realtime achieved RTF | realtime overruns "
           "| realtime kept | realtime worst p99 latency | RSS agent / sim process | start-up (process/node) |")
     print("|---|---|---|---|---|---|---|---|---|")

@@ -28,6 +28,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "sim"))
 
 from standin import StandinAgent, overrides, vehicle_parameters  # noqa: E402
+from machine import speed_line  # noqa: E402
 
 from hetform_agent.offsets import rotating_offset_texts  # noqa: E402
 from hetform_bringup.testing import BackgroundExecutor, isolated_context, wait_for  # noqa: E402
@@ -135,6 +136,7 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=10.0, help="simulated seconds (100 steps each)")
     parser.add_argument("--separate", action="store_true", help="also run the simulator as its own process")
     args = parser.parse_args()
+    print(speed_line())
     rate, steps = ros_rate(args.duration)
     print(f"lockstep, simulator + 11 stand-in agents in one process: {rate:.0f} steps per wall second"
           f" ({steps} steps)")
