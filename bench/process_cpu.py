@@ -15,40 +15,25 @@ import argparse
 import os
 import re
 import subprocess
-import sys
 import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
 
 from machine import speed_line
+from runs import descendants, run_argv
 
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
 SAMPLE_PERIOD_S = 0.2
 
 
-def process_table() -> dict[int, tuple[int, float]]:
-    """pid -> (parent pid, CPU seconds so far) of every process readable in /proc."""
-    table = {}
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-        except (OSError, IndexError):
-            continue
-        table[int(entry.name)] = (int(fields[1]), (int(fields[11]) + int(fields[12])) / CLOCK_TICKS)
-    return table
-
-
-def descendants(root: int, table: dict[int, tuple[int, float]]) -> set[int]:
-    """``root`` and every process below it."""
-    tree, grown = {root}, True
-    while grown:
-        below = {pid for pid, (parent, _) in table.items() if parent in tree} - tree
-        tree |= below
-        grown = bool(below)
-    return tree
+def cpu_seconds(pid: int) -> float | None:
+    """User + system CPU of a process so far [s], None once it is gone."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+    return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
 
 
 def kind_of(command: str) -> str:
@@ -68,9 +53,11 @@ def measure(argv: list[str]) -> tuple[str, dict[str, float]]:
     cpu: dict[int, float] = {}
     kinds: dict[int, str] = {}
     while proc.poll() is None:
-        table = process_table()
-        for pid in descendants(proc.pid, table):
-            cpu[pid] = table[pid][1]
+        for pid in [proc.pid, *descendants(proc.pid)]:
+            seconds = cpu_seconds(pid)
+            if seconds is None:
+                continue
+            cpu[pid] = seconds
             if pid not in kinds:
                 try:
                     kinds[pid] = kind_of(Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode())
@@ -93,11 +80,8 @@ def main() -> None:
     parser.add_argument("--domain", type=int, default=95)
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        argv = [sys.executable, "-m", "hetform_bringup.cli", "run", args.scenario, "--duration", str(args.duration),
-                "--run-dir", f"{tmp}/run", "--domain", str(args.domain)]
-        argv += ["--in-process"] if args.in_process else []
-        argv += [] if args.record else ["--no-record"]
-        argv += ["--realtime"] if args.realtime else []
+        argv = run_argv(args.scenario, f"{tmp}/run", args.domain, duration=args.duration, in_process=args.in_process,
+                        record=args.record, realtime=args.realtime)
         layout = "in-process" if args.in_process else "process per node"
         mode = "realtime" if args.realtime else "lockstep"
         recording = "on" if args.record else "off"

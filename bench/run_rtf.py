@@ -19,25 +19,21 @@ import os
 import pstats
 import re
 import subprocess
-import sys
 import tempfile
 import time
 
 from hetform_bringup.plain_loop import run_scenario
 from hetform_bringup.scenario import load, resolve
 from machine import speed_line
+from runs import run_argv
 
 
 def run_summary(scenario: str, duration: float | None, in_process: bool, record: bool, domain: int,
                 realtime: bool = False) -> str:
     """The standard output of one `hetform run`."""
     with tempfile.TemporaryDirectory() as tmp:
-        argv = [sys.executable, "-m", "hetform_bringup.cli", "run", scenario, "--run-dir", f"{tmp}/run",
-                "--domain", str(domain)]
-        argv += ["--in-process"] if in_process else []
-        argv += [] if record else ["--no-record"]
-        argv += ["--realtime"] if realtime else []
-        argv += [] if duration is None else ["--duration", str(duration)]
+        argv = run_argv(scenario, f"{tmp}/run", domain, duration=duration, in_process=in_process, record=record,
+                        realtime=realtime)
         return subprocess.run(argv, capture_output=True, text=True, check=False).stdout
 
 

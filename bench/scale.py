@@ -19,7 +19,6 @@ import argparse
 import os
 import re
 import subprocess
-import sys
 import tempfile
 import threading
 from dataclasses import dataclass, field
@@ -27,6 +26,7 @@ from pathlib import Path
 
 from hetform_bringup.generate import ring_formation
 from machine import speed_line
+from runs import descendants, run_argv
 
 _RTF = re.compile(r"achieved real-time factor ([0-9.]+)x")
 _OVERRUNS = re.compile(r"^overruns .*?: (\d+) \(([0-9.]+) % of steps\)")
@@ -46,27 +46,10 @@ class RunFigures:
     rss_mib: dict[str, float] = field(default_factory=dict)
 
 
-def _descendants(root: int) -> list[int]:
-    children: dict[int, list[int]] = {}
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                ppid = int(Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            children.setdefault(ppid, []).append(int(entry))
-    out, todo = [], [root]
-    while todo:
-        pid = todo.pop()
-        out += children.get(pid, [])
-        todo += children.get(pid, [])
-    return out
-
-
 def _sample_rss(root: int, peaks: dict[str, float], stop: threading.Event) -> None:
     """Largest VmRSS of the simulator and of any agent process below ``root``, until ``stop``."""
     while not stop.wait(0.2):
-        for pid in _descendants(root):
+        for pid in descendants(root):
             try:
                 cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
                 rss_kib = next(int(line.split()[1]) for line in Path(f"/proc/{pid}/status").read_text().splitlines()
@@ -81,10 +64,7 @@ def _sample_rss(root: int, peaks: dict[str, float], stop: threading.Event) -> No
 def hetform_run(scenario: Path, duration: float, domain: int, *, in_process: bool, realtime: bool) -> RunFigures:
     """One run; its figures parsed from the summary it prints."""
     with tempfile.TemporaryDirectory() as tmp:
-        argv = [sys.executable, "-m", "hetform_bringup.cli", "run", str(scenario), "--no-record", "--duration",
-                str(duration), "--domain", str(domain), "--run-dir", f"{tmp}/run"]
-        argv += ["--in-process"] if in_process else []
-        argv += ["--realtime"] if realtime else []
+        argv = run_argv(scenario, f"{tmp}/run", domain, duration=duration, in_process=in_process, realtime=realtime)
         proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
         figures, stop = RunFigures(), threading.Event()
         sampler = threading.Thread(target=_sample_rss, args=(proc.pid, figures.rss_mib, stop), daemon=True)
