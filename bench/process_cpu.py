@@ -8,6 +8,12 @@ the run up; this says which process it came from. It starts `hetform run` (recor
 reading of a process is its total: a process that lives less than 0.2 s is missed) and prints
 the run's real-time factor, then the CPU per kind, in seconds and in milliseconds per simulated
 step. Start-up CPU (imports, discovery) is included: compare runs of the same duration.
+
+Beside the CPU, it sums every thread's context switches (``/proc/<pid>/task/*/status``) per
+kind and step: voluntary ones are a thread blocking and being woken again (a wake-up per message
+taken, in the DDS receive thread and then the executor's), involuntary ones a runnable thread
+being preempted, on two cores mostly by a process that the thread has just woken with a
+message. Both cost CPU beyond the message's own work (docs/realtime.md#message-cost).
 """
 from __future__ import annotations
 
@@ -20,8 +26,9 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+from hetform_bringup.processes import descendants
 from machine import speed_line
-from runs import descendants, run_argv
+from runs import run_argv
 
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
 SAMPLE_PERIOD_S = 0.2
@@ -36,6 +43,21 @@ def cpu_seconds(pid: int) -> float | None:
     return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
 
 
+def context_switches(pid: int) -> tuple[int, int] | None:
+    """(voluntary, involuntary) context switches of all threads of a process so far, None once it is gone."""
+    voluntary = involuntary = 0
+    try:
+        for task in Path(f"/proc/{pid}/task").iterdir():
+            for line in (task / "status").read_text().splitlines():
+                if line.startswith("voluntary_ctxt_switches:"):
+                    voluntary += int(line.split()[1])
+                elif line.startswith("nonvoluntary_ctxt_switches:"):
+                    involuntary += int(line.split()[1])
+    except (OSError, ValueError):
+        return None
+    return voluntary, involuntary
+
+
 def kind_of(command: str) -> str:
     """The kind of a run's process, from its command line."""
     if "hetform_agent.node" in command:
@@ -47,27 +69,34 @@ def kind_of(command: str) -> str:
     return "launcher" if " run " in command else "other"
 
 
-def measure(argv: list[str]) -> tuple[str, dict[str, float]]:
-    """Run ``argv``; its standard output and the CPU seconds of its processes by kind."""
+def measure(argv: list[str]) -> tuple[str, dict[str, tuple[float, int, int]]]:
+    """Run ``argv``; its standard output and, by kind, the CPU seconds and the (voluntary,
+    involuntary) context switches of its processes."""
     proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     cpu: dict[int, float] = {}
+    switches: dict[int, tuple[int, int]] = {}
     kinds: dict[int, str] = {}
     while proc.poll() is None:
         for pid in [proc.pid, *descendants(proc.pid)]:
             seconds = cpu_seconds(pid)
-            if seconds is None:
+            counts = context_switches(pid)
+            if seconds is None or counts is None:
                 continue
             cpu[pid] = seconds
+            switches[pid] = counts
             if pid not in kinds:
                 try:
                     kinds[pid] = kind_of(Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode())
                 except OSError:
                     kinds[pid] = "other"
         time.sleep(SAMPLE_PERIOD_S)
-    totals: dict[str, float] = defaultdict(float)
+    totals: dict[str, list[float]] = defaultdict(lambda: [0.0, 0, 0])
     for pid, seconds in cpu.items():
-        totals[kinds[pid]] += seconds
-    return proc.stdout.read(), dict(totals)
+        total = totals[kinds[pid]]
+        total[0] += seconds
+        total[1] += switches[pid][0]
+        total[2] += switches[pid][1]
+    return proc.stdout.read(), {kind: (cpu_s, int(vol), int(invol)) for kind, (cpu_s, vol, invol) in totals.items()}
 
 
 def main() -> None:
@@ -94,11 +123,12 @@ def main() -> None:
         raise SystemExit(f"no summary from hetform run:\n{out}")
     n_steps = int(steps.group(1))
     print(f"  real-time factor {float(rtf.group(1)):.2f}x, {n_steps} steps")
-    for kind in ("launcher", "simulator", "agents", "recorder", "other"):
-        if kind in totals:
-            print(f"  {kind:<10} {totals[kind]:7.2f} s CPU  {1e3 * totals[kind] / n_steps:6.2f} ms per step")
-    total = sum(totals.values())
-    print(f"  {'all':<10} {total:7.2f} s CPU  {1e3 * total / n_steps:6.2f} ms per step")
+    print(f"  {'':<10} {'CPU':>9}  {'per step':>9}  {'wake-ups':>8}  {'preempted':>9}  (context switches per step)")
+    rows = [(kind, totals[kind]) for kind in ("launcher", "simulator", "agents", "recorder", "other") if kind in totals]
+    rows.append(("all", tuple(sum(column) for column in zip(*totals.values()))))
+    for kind, (seconds, voluntary, involuntary) in rows:
+        print(f"  {kind:<10} {seconds:7.2f} s  {1e3 * seconds / n_steps:6.2f} ms  {voluntary / n_steps:8.1f}"
+              f"  {involuntary / n_steps:9.1f}")
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Starting `hetform run` from a bench, and finding the processes it started."""
+"""Starting `hetform run` from a bench (its processes: ``hetform_bringup.processes.descendants``)."""
 from __future__ import annotations
 
 import sys
@@ -15,21 +15,3 @@ def run_argv(scenario: str | Path, run_dir: str | Path, domain: int, *, duration
     argv += ["--realtime"] if realtime else []
     argv += [] if duration is None else ["--duration", str(duration)]
     return argv
-
-
-def descendants(root: int) -> list[int]:
-    """Every process below ``root`` (from /proc's parent pids)."""
-    children: dict[int, list[int]] = {}
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            children.setdefault(ppid, []).append(int(entry.name))
-    out, todo = [], [root]
-    while todo:
-        pid = todo.pop()
-        out += children.get(pid, [])
-        todo += children.get(pid, [])
-    return out

@@ -25,8 +25,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from hetform_bringup.generate import ring_formation
+from hetform_bringup.processes import descendants
 from machine import speed_line
-from runs import descendants, run_argv
+from runs import run_argv
 
 _RTF = re.compile(r"achieved real-time factor ([0-9.]+)x")
 _OVERRUNS = re.compile(r"^overruns .*?: (\d+) \(([0-9.]+) % of steps\)")

@@ -185,6 +185,25 @@ def process_exists(pid: int) -> bool:
     return stat.rsplit(")", 1)[1].split()[0] != "Z"
 
 
+def descendants(root: int) -> list[int]:
+    """Every process below ``root``, from the parent pids in /proc (what a test or a bench checks
+    that a launcher started, or left behind)."""
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(entry.name))
+    out, todo = [], [root]
+    while todo:
+        below = children.get(todo.pop(), [])
+        out += below
+        todo += below
+    return out
+
+
 def kill_signal_name(code: int) -> str:
     """'exit code 3' or 'killed by SIGKILL' for a Popen return code."""
     if code < 0:

@@ -19,11 +19,11 @@ from rclpy.node import Node
 
 from hetform_bringup.bag import recover
 from hetform_bringup.cli import main as hetform
-from hetform_bringup.processes import process_exists
+from hetform_bringup.processes import descendants as children, process_exists
 from hetform_bringup.report import load_run, make_report
 from hetform_bringup.scenario import resolve
 from hetform_bringup.testing import wait_for
-from launched import children, cmdline, finish, launch
+from launched import cmdline, finish, launch
 
 pytestmark = pytest.mark.timeout(900)
 

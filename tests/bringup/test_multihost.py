@@ -20,7 +20,7 @@ import pytest
 from hetform_bringup import hosts
 from hetform_bringup.bag import BagReader
 from hetform_bringup.latency import LatencyStats, bag_latencies
-from hetform_bringup.processes import process_exists
+from hetform_bringup.processes import descendants, process_exists
 from hetform_bringup.scenario import resolve
 from hetform_bringup.testing import wait_for
 from launched import command_stamps
@@ -174,7 +174,7 @@ def test_graph_premise_holds_across_hosts_and_sigterm_removes_everything(tmp_pat
             assert seen[i] == allowed, (i, seen[i] ^ allowed)
         pids = {letter: set(_netns_pids(netns)) for letter, (netns, _, _) in run.hosts.items()}
         assert run.proc.pid in pids["A"]  # the launcher's watch is a participant on host A
-        children = _descendants(run.proc.pid)
+        children = descendants(run.proc.pid)
         assert len(children) == 6  # the simulator and five agents, each in its own host's namespace
         for pid in children:
             cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
@@ -195,18 +195,6 @@ def test_graph_premise_holds_across_hosts_and_sigterm_removes_everything(tmp_pat
     assert wait_for(lambda: not any(process_exists(c) for c in children), 10)
     assert not set(ns for ns, _, _ in run.hosts.values()) & set(hosts.list_namespaces())
     assert _root_links() == root_before
-
-
-def _descendants(pid: int) -> list[int]:
-    out = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                if int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1]) == pid:
-                    out.append(int(entry.name))
-            except (OSError, IndexError, ValueError):
-                continue
-    return out
 
 
 def test_killing_host_c_is_handled_like_agent_deaths(tmp_path, domain_id):
@@ -240,7 +228,7 @@ def test_a_sigkilled_launcher_leaves_no_process_and_its_namespaces_go_at_the_nex
         assert wait_for(lambda: len(run.hosts) == 3, 60), run.lines
         assert run.probe("A", "until", "0.5").returncode == 0, "the run did not get under way"
         namespaces = [ns for ns, _, _ in run.hosts.values()]
-        children = _descendants(run.proc.pid)
+        children = descendants(run.proc.pid)
         assert len(children) == 3
         run.proc.kill()
     finally:
@@ -305,7 +293,7 @@ def test_ctrl_c_and_a_failed_run_remove_every_namespace(tmp_path, domain_id):
     try:
         assert wait_for(lambda: len(run.hosts) == 2, 60), run.lines
         assert run.probe("A", "until", "0.5").returncode == 0, "the run did not get under way"
-        children = _descendants(run.proc.pid)
+        children = descendants(run.proc.pid)
         run.proc.send_signal(signal.SIGINT)
     finally:
         code, out = run.finish(90)

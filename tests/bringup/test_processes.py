@@ -1,13 +1,15 @@
 """The launcher's child processes: log capture, niceness, ordered stop."""
 from __future__ import annotations
 
+import os
 import signal
+import subprocess
 import sys
 import time
 
 import pytest
 
-from hetform_bringup.processes import ProcessGroup
+from hetform_bringup.processes import ProcessGroup, descendants
 
 pytestmark = pytest.mark.slow  # starts processes
 
@@ -69,3 +71,19 @@ def test_dump_silent_aborts_only_a_silent_child_with_its_stack_in_the_log(tmp_pa
     finally:
         group.stop_all(grace_s=5.0)
     assert not list(tmp_path.glob("core*"))
+
+
+def test_descendants_are_children_and_grandchildren_but_not_the_root():
+    spawner = ("import subprocess, sys; c = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)']);"
+               " print(c.pid, flush=True); c.wait()")
+    child = subprocess.Popen([sys.executable, "-c", spawner], stdout=subprocess.PIPE, text=True)
+    grandchild = None
+    try:
+        grandchild = int(child.stdout.readline())
+        assert descendants(child.pid) == [grandchild]
+        assert {child.pid, grandchild} <= set(descendants(os.getpid()))
+    finally:
+        if grandchild is not None:
+            os.kill(grandchild, signal.SIGTERM)
+        child.wait(timeout=30)
+        child.stdout.close()

@@ -21,12 +21,12 @@ from rclpy.qos import ReliabilityPolicy
 
 from hetform_bringup.cli import main as hetform
 from hetform_bringup.launch_processes import RECORDER_NICENESS
-from hetform_bringup.processes import process_exists
+from hetform_bringup.processes import descendants as _children, process_exists
 from hetform_bringup.report import load_run
 from hetform_bringup.plain_loop import run_scenario
 from hetform_bringup.scenario import load, resolve
 from hetform_bringup.testing import wait_for
-from launched import children as _children, cmdline as _cmdline, command_stamps, launch as _launch, niceness
+from launched import cmdline as _cmdline, command_stamps, launch as _launch, niceness
 
 pytestmark = [pytest.mark.timeout(300), pytest.mark.slow]
 
