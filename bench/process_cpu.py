@@ -31,7 +31,7 @@ import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
-from typing import NamedTuple
+from typing import Iterable, NamedTuple
 
 from hetform_bringup.processes import descendants
 from machine import speed_line
@@ -45,13 +45,18 @@ THREAD_PERIOD_S = 1.0
 at its beginning."""
 
 
+def stat_cpu_seconds(stat: str) -> float:
+    """User + system CPU [s] in the text of a /proc stat file (a process's or a thread's)."""
+    fields = stat.rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
+
+
 def cpu_seconds(pid: int) -> float | None:
     """User + system CPU of a process so far [s], None once it is gone."""
     try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return stat_cpu_seconds(Path(f"/proc/{pid}/stat").read_text())
     except (OSError, IndexError):
         return None
-    return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
 
 
 class ThreadReading(NamedTuple):
@@ -85,9 +90,8 @@ def threads(pid: int) -> dict[int, ThreadReading] | None:
             status = dict(line.split(":", 1) for line in (task / "status").read_text().splitlines() if ":" in line)
         except (OSError, ValueError):
             continue  # the thread ended between the listing and the read
-        name, fields = stat[stat.index("(") + 1:stat.rindex(")")], stat.rsplit(")", 1)[1].split()
-        out[int(task.name)] = ThreadReading(thread_group(pid, int(task.name), name),
-                                            (int(fields[11]) + int(fields[12])) / CLOCK_TICKS,
+        name = stat[stat.index("(") + 1:stat.rindex(")")]
+        out[int(task.name)] = ThreadReading(thread_group(pid, int(task.name), name), stat_cpu_seconds(stat),
                                             int(status["voluntary_ctxt_switches"]),
                                             int(status["nonvoluntary_ctxt_switches"]))
     return out
@@ -112,9 +116,9 @@ class Account(NamedTuple):
     involuntary: int
 
 
-def _sum(readings: list[ThreadReading]) -> Account:
-    return Account(sum(r.cpu_s for r in readings), sum(r.voluntary for r in readings),
-                   sum(r.involuntary for r in readings))
+def _sum(parts: Iterable[ThreadReading | Account]) -> Account:
+    items = list(parts)
+    return Account(sum(p.cpu_s for p in items), sum(p.voluntary for p in items), sum(p.involuntary for p in items))
 
 
 def measure(argv: list[str]) -> tuple[str, dict[str, tuple[Account, dict[str, Account]]]]:
@@ -142,8 +146,8 @@ def measure(argv: list[str]) -> tuple[str, dict[str, tuple[Account, dict[str, Ac
             if seconds is None:
                 continue
             cpu[pid] = seconds
-            live = threads(pid) if read_threads else {}
-            readings[pid].update(live or {})
+            if read_threads:
+                readings[pid].update(threads(pid) or {})
             if pid not in kinds:
                 try:
                     kinds[pid] = kind_of(Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode())
@@ -154,9 +158,9 @@ def measure(argv: list[str]) -> tuple[str, dict[str, tuple[Account, dict[str, Ac
     for kind in sorted(set(kinds.values())):
         pids = [pid for pid in cpu if kinds[pid] == kind]
         mine = [reading for pid in pids for reading in readings[pid].values()]
-        switches = _sum(mine)
-        groups = {group: _sum([r for r in mine if r.group == group]) for group in sorted({r.group for r in mine})}
-        accounts[kind] = (Account(sum(cpu[pid] for pid in pids), switches.voluntary, switches.involuntary), groups)
+        groups = {group: _sum(r for r in mine if r.group == group) for group in sorted({r.group for r in mine})}
+        # The process totals include the CPU of threads that ended; the thread readings do not.
+        accounts[kind] = (_sum(mine)._replace(cpu_s=sum(cpu[pid] for pid in pids)), groups)
     return proc.stdout.read(), accounts
 
 
@@ -197,11 +201,10 @@ def main() -> None:
             row(kind, account)
             for group, part in sorted(groups.items(), key=lambda item: -item[1].cpu_s) if args.threads else ():
                 row(f"  {group}", part)
-    everything = [account for account, _ in totals.values()]
-    row("all", Account(sum(a.cpu_s for a in everything), sum(a.voluntary for a in everything),
-                       sum(a.involuntary for a in everything)))
+    row("all", _sum(account for account, _ in totals.values()))
     own = resource.getrusage(resource.RUSAGE_SELF)
     print(f"  (this bench's own reading of /proc: {own.ru_utime + own.ru_stime:.2f} s of CPU, not counted above)")
+
 
 if __name__ == "__main__":
     main()
