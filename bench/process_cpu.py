@@ -33,7 +33,7 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Iterable, NamedTuple
 
-from hetform_bringup.processes import descendants
+from hetform_bringup.processes import descendants, split_stat, stat_fields
 from machine import speed_line
 from runs import run_argv
 
@@ -45,18 +45,15 @@ THREAD_PERIOD_S = 1.0
 at its beginning."""
 
 
-def stat_cpu_seconds(stat: str) -> float:
-    """User + system CPU [s] in the text of a /proc stat file (a process's or a thread's)."""
-    fields = stat.rsplit(")", 1)[1].split()
+def cpu_of(fields: list[str]) -> float:
+    """User + system CPU so far [s] from the fields of a /proc stat file (``split_stat``)."""
     return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
 
 
 def cpu_seconds(pid: int) -> float | None:
     """User + system CPU of a process so far [s], None once it is gone."""
-    try:
-        return stat_cpu_seconds(Path(f"/proc/{pid}/stat").read_text())
-    except (OSError, IndexError):
-        return None
+    fields = stat_fields(f"/proc/{pid}/stat")
+    return None if fields is None else cpu_of(fields)
 
 
 class ThreadReading(NamedTuple):
@@ -86,12 +83,11 @@ def threads(pid: int) -> dict[int, ThreadReading] | None:
         return None
     for task in tasks:
         try:
-            stat = (task / "stat").read_text()
+            name, fields = split_stat((task / "stat").read_text())
             status = dict(line.split(":", 1) for line in (task / "status").read_text().splitlines() if ":" in line)
         except (OSError, ValueError):
             continue  # the thread ended between the listing and the read
-        name = stat[stat.index("(") + 1:stat.rindex(")")]
-        out[int(task.name)] = ThreadReading(thread_group(pid, int(task.name), name), stat_cpu_seconds(stat),
+        out[int(task.name)] = ThreadReading(thread_group(pid, int(task.name), name), cpu_of(fields),
                                             int(status["voluntary_ctxt_switches"]),
                                             int(status["nonvoluntary_ctxt_switches"]))
     return out

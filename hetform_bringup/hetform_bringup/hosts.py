@@ -40,6 +40,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterator, Sequence
 
+from .processes import stat_fields
+
 NETNS_PREFIX = "hetform-"
 NETNS_DIR = Path("/run/netns")
 DEFAULT_SUBNET = "10.213.0.0/24"
@@ -189,10 +191,8 @@ def plan_hosts(n_hosts: int, agent_nodes: Sequence[str], *, discovery: str = "mu
 
 def process_start_ticks(pid: int) -> int:
     """Start time of ``pid`` in clock ticks since boot (0: no such process); tells a reused pid apart."""
-    try:
-        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[19])
-    except (OSError, IndexError, ValueError):
-        return 0
+    fields = stat_fields(f"/proc/{pid}/stat")
+    return 0 if fields is None else int(fields[19])
 
 
 def stale_namespaces(names: Sequence[str], start_ticks: Callable[[int], int] = process_start_ticks) -> list[str]:

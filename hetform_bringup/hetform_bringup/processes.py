@@ -176,13 +176,27 @@ class ProcessGroup:
         return [c.pid for c in self.children.values() if c.poll() is None]
 
 
+def split_stat(text: str) -> tuple[str, list[str]]:
+    """A /proc stat line (a process's or a thread's) as its command name and the fields after it,
+    so that index 0 is field 3 of proc(5), the state. The name is in parentheses and may hold
+    spaces and parentheses itself, so the fields start after the last ")"."""
+    head, tail = text.rsplit(")", 1)
+    return head.split("(", 1)[1], tail.split()
+
+
+def stat_fields(stat: Path | str) -> list[str] | None:
+    """The fields after the command name of a /proc stat file (:func:`split_stat`), None once
+    the process or thread is gone."""
+    try:
+        return split_stat(Path(stat).read_text())[1]
+    except (OSError, IndexError, ValueError):
+        return None
+
+
 def process_exists(pid: int) -> bool:
     """True while ``pid`` is a live (non-zombie) process."""
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return False
-    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+    fields = stat_fields(f"/proc/{pid}/stat")
+    return fields is not None and fields[0] != "Z"
 
 
 def descendants(root: int) -> list[int]:
@@ -190,12 +204,8 @@ def descendants(root: int) -> list[int]:
     that a launcher started, or left behind)."""
     children: dict[int, list[int]] = {}
     for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            children.setdefault(ppid, []).append(int(entry.name))
+        if entry.name.isdigit() and (fields := stat_fields(entry / "stat")) is not None:
+            children.setdefault(int(fields[1]), []).append(int(entry.name))
     out, todo = [], [root]
     while todo:
         below = children.get(todo.pop(), [])

@@ -9,6 +9,7 @@ from pathlib import Path
 from rclpy.serialization import deserialize_message
 
 from hetform_bringup.bag_reader import BagReader
+from hetform_bringup.processes import stat_fields
 
 
 def launch(args: list[str], tmp_path: Path, domain_id: int, env: dict[str, str] | None = None) -> subprocess.Popen:
@@ -39,10 +40,8 @@ def cmdline(pid: int) -> str:
 
 def niceness(pid: int) -> int | None:
     """The nice value of a process (field 19 of /proc/<pid>/stat), None once it is gone."""
-    try:
-        return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[16])
-    except (OSError, IndexError, ValueError):
-        return None
+    fields = stat_fields(f"/proc/{pid}/stat")
+    return None if fields is None else int(fields[16])
 
 
 def command_stamps(bag: Path, agent_id: int) -> tuple[int, list[int]]:

@@ -9,7 +9,7 @@ import time
 
 import pytest
 
-from hetform_bringup.processes import ProcessGroup, descendants
+from hetform_bringup.processes import ProcessGroup, descendants, split_stat, stat_fields
 
 pytestmark = pytest.mark.slow  # starts processes
 
@@ -87,3 +87,16 @@ def test_descendants_are_children_and_grandchildren_but_not_the_root():
             os.kill(grandchild, signal.SIGTERM)
         child.wait(timeout=30)
         child.stdout.close()
+
+
+def test_split_stat_takes_the_fields_after_the_last_parenthesis():
+    # A command name may hold spaces and parentheses (proc(5)); the fields start after the last ")".
+    name, fields = split_stat("4242 (a) b (c)) S 1 4242 4242 0 -1\n")
+    assert name == "a) b (c)"
+    assert fields == ["S", "1", "4242", "4242", "0", "-1"]
+
+
+def test_stat_fields_of_this_process_and_of_none():
+    fields = stat_fields(f"/proc/{os.getpid()}/stat")
+    assert fields[0] == "R" and int(fields[1]) == os.getppid()
+    assert stat_fields("/proc/0/stat") is None
