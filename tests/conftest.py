@@ -24,6 +24,20 @@ def pytest_collection_modifyitems(items):
             item.add_marker(pytest.mark.slow)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _no_zombie_shared_memory(request):
+    """Before the tests that use DDS, remove the shared-memory ports that killed processes left:
+    one can leave a node of a later test deaf (docs/faults.md#shared-memory). Every ``hetform
+    run`` does it again; this covers the tests that start nodes themselves."""
+    if "not slow" in (request.config.getoption("markexpr") or ""):
+        return
+    from hetform_bringup.shm import ShmCleanError, clean_zombie_shm
+    try:
+        clean_zombie_shm()
+    except ShmCleanError as err:
+        pytest.fail(f"cannot clean Fast DDS's shared memory: {err}", pytrace=False)
+
+
 @pytest.fixture
 def domain_id():
     """A DDS domain id of this test's own."""

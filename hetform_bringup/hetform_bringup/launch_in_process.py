@@ -31,8 +31,10 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
 
     from .params import agent_parameters, simulator_parameters
     from .processes import ProcessGroup, kill_signal_name
+    from .shm import clean_before_run
 
     scenario = plan.scenario
+    clean_before_run(report)  # before this process's DDS participant takes a port
     context = Context()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     rclpy.init(context=context, domain_id=plan.domain_id)

@@ -94,8 +94,10 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
 
     from .processes import ProcessGroup, kill_signal_name
     from .recorder import RECORDER_NODE
+    from .shm import clean_before_run
 
     scenario = plan.scenario
+    clean_before_run(report)  # before any DDS participant of the run takes a port
     argv_of = wrap or (lambda _name, argv: argv)
     group = ProcessGroup(child_env(plan))
     interrupted: list[int] = []
