@@ -15,7 +15,8 @@ from hetform_agent.common import EXIT_DIVERGED, EXIT_FAILED, EXIT_INTERRUPTED, E
 
 from .launch_plan import RunPlan
 from .launch_watch import (
-    SUPERVISE_PERIOD_S, GroundTruthWatch, Progress, await_run_stats, print_summary, stop_due_agents, watch_node,
+    SUPERVISE_PERIOD_S, UNANSWERED_START_S, GroundTruthWatch, Progress, await_run_stats, print_summary,
+    stop_due_agents, unanswered_at_start, watch_node,
 )
 from .params import SIMULATOR_NODE, agent_node_name
 
@@ -80,6 +81,24 @@ class _Interrupted(Exception):
     pass
 
 
+def _restart_unanswered(group, watch: GroundTruthWatch, restarted: set[int], report) -> None:
+    """Restart, once, each live agent process that has not answered step 0 in time.
+
+    Its topics are matched (the start gate saw them) and it runs, yet it takes nothing: Fast
+    DDS can leave a participant listening on a shared-memory port that another process has
+    replaced under load (docs/faults.md#deaf-start). A new process gets a new participant; in
+    lockstep step 0 is still open, so the run is the one it would have been.
+    """
+    live = [int(name[len("agent_"):]) for name, child in group.children.items()
+            if name.startswith("agent_") and child.poll() is None and not child.expected_exit]
+    for agent in unanswered_at_start(time.monotonic(), watch.first_wall, watch.answered(),
+                                     [a for a in live if a not in restarted]):
+        restarted.add(agent)
+        child = group.restart(f"agent_{agent}")
+        report(f"warning: agent {agent} did not answer step 0 within {UNANSWERED_START_S:g} s although the simulator"
+               f" matched its topics: restarted it (its Python stacks are in {child.log_path})")
+
+
 def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, timings: list | None = None) -> int:
     """Run every node as its own process until the simulator ends; returns the exit code.
 
@@ -116,6 +135,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     slices = SpinSlices(executor, node, SUPERVISE_PERIOD_S)
     logs = plan.run_dir / "logs"
     stops = scenario.agent_stops()
+    restarted: set[int] = set()
     code = EXIT_OK
     try:
         if plan.bag is not None:
@@ -133,6 +153,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
             slices.spin()
             progress.update(watch)
             stop_due_agents(stops, watch, lambda agent: group.kill(f"agent_{agent}"), report)
+            _restart_unanswered(group, watch, restarted, report)
             latest = watch.latest
             for child, exit_code in group.unexpected_exits():
                 if child.name != "sim":

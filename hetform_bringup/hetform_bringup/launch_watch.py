@@ -10,7 +10,7 @@ import sys
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from typing import Callable, Collection, Iterable, Sequence
 
 import numpy as np
 
@@ -24,6 +24,10 @@ RUN_STATS_WAIT_S = 2.0
 """Longest the launcher waits for /sim/run_stats after the simulator ended [s]."""
 PROGRESS_PERIOD_S = 0.5
 SUPERVISE_PERIOD_S = 0.01
+UNANSWERED_START_S = 2.0
+"""Wall seconds after step 0 went out by which every agent of a healthy run has answered it (its
+first status on /agent_<i>/mode); an agent process still silent then is restarted, once
+(docs/faults.md#deaf-start). The simulator waits ``agent_timeout_s`` (5 s) before it gives up."""
 """How often a launcher loop checks its children and the scenario's stop_agent times between
 callbacks [s] (``SpinSlices``; a 20-step participant window lets the simulator run ahead that far)."""
 
@@ -151,6 +155,11 @@ class GroundTruthWatch:
         # A period reaching the last step lasts "to the end": one period past it, as from statuses.
         return timeline_lines(events, change_periods(changes, deaths, end + dt, mode_names()), end, dt)
 
+    def answered(self) -> set[int]:
+        """Agents whose first status has arrived on their mode topic: each has answered a step."""
+        with self._lock:
+            return set(self._modes)
+
     @property
     def latest(self) -> tuple[float, float] | None:
         """(t, rms) of the newest ground truth."""
@@ -269,6 +278,19 @@ def stop_due_agents(stops: dict[int, float], watch: GroundTruthWatch, stop: Call
             watch.announce_exit(agent, f"stopped by the scenario ({STOP_AGENT})")
             report(f"stopped agent {agent} at t = {latest[0]:.2f} s (scenario fault {STOP_AGENT})")
             del stops[agent]
+
+
+def unanswered_at_start(now: float, first_step: float | None, answered: Collection[int], candidates: Iterable[int],
+                        after_s: float = UNANSWERED_START_S) -> list[int]:
+    """The ``candidates`` that have not answered step 0 ``after_s`` after it went out (none before).
+
+    :param now: wall time [s], the clock of ``first_step``.
+    :param first_step: wall time of step 0's ground truth (None: not out yet) [s].
+    :param answered: agents known to have answered a step.
+    """
+    if first_step is None or now - first_step < after_s:
+        return []
+    return sorted(set(candidates) - set(answered))
 
 
 def await_run_stats(executor, watch: GroundTruthWatch) -> None:

@@ -41,9 +41,9 @@ class Child:
     started_at: float = 0.0  # time.monotonic() of the start
     _log: object = field(default=None, repr=False)
 
-    def start(self, env: dict[str, str]) -> None:
-        """Start the process, its stdout and stderr going to ``log_path``."""
-        self._log = open(self.log_path, "wb")  # noqa: SIM115 - closed in close_log()
+    def start(self, env: dict[str, str], append: bool = False) -> None:
+        """Start the process, its stdout and stderr going to ``log_path`` (after what it holds if ``append``)."""
+        self._log = open(self.log_path, "ab" if append else "wb")  # noqa: SIM115 - closed in close_log()
         self.started_at = time.monotonic()
         niceness = self.niceness
 
@@ -159,7 +159,29 @@ class ProcessGroup:
         now = time.monotonic()
         silent = [c for n in names if (c := self.children.get(n)) is not None and c.poll() is None
                   and now - c.started_at >= min_age_s and not c.last_log_line()]
-        for child in silent:
+        self._abort_with_stacks(silent, wait_s)
+        return silent
+
+    def restart(self, name: str, wait_s: float = 2.0) -> Child:
+        """Abort a live child with its Python stacks written into its log, then start it again
+        with the same command line, its output appended to the same log.
+
+        :returns: the new child.
+        """
+        old = self.children[name]
+        self._abort_with_stacks([old], wait_s)
+        if old.poll() is None:
+            old.signal(signal.SIGKILL)
+            self._wait(old, wait_s)
+        old.close_log()
+        child = Child(name, old.argv, old.log_path, niceness=old.niceness)
+        child.start(self.env, append=True)
+        self.children[name] = child
+        return child
+
+    def _abort_with_stacks(self, children: Sequence[Child], wait_s: float) -> None:
+        """SIGABRT each child, its core dump switched off first, and wait for them up to ``wait_s``."""
+        for child in children:
             child.expected_exit = True
             try:
                 resource.prlimit(child.pid, resource.RLIMIT_CORE, (0, 0))
@@ -167,9 +189,8 @@ class ProcessGroup:
                 pass  # gone meanwhile, or not ours to limit: the abort below still tells its stack
             child.signal(signal.SIGABRT)
         end = time.monotonic() + wait_s
-        for child in silent:
+        for child in children:
             self._wait(child, max(0.0, end - time.monotonic()))
-        return silent
 
     def alive_pids(self) -> list[int]:
         """Pids of children still running."""

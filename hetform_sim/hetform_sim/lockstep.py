@@ -41,16 +41,25 @@ class AnswerBook:
     A live agent is waited for; an unresponsive one is not (the world holds its last command)
     until it answers a step again.
 
+    An agent that has not answered any step yet is still starting: it is waited for up to
+    ``first_timeout_s``, so that a launcher can replace a process that came up deaf while step
+    0 is still open (docs/faults.md#deaf-start).
+
     :param agent_ids: every agent that answers steps.
     :param timeout_s: wall seconds a live agent may leave a step unanswered [s].
     :param resend_s: wall period of re-publishing a step to agents that have not answered [s]
         (in the first :data:`START_WINDOW_S`: the shorter of this and :data:`START_RESEND_S`).
+    :param first_timeout_s: the same for an agent that has answered no step yet (default
+        ``timeout_s``) [s].
     """
 
-    def __init__(self, agent_ids: Iterable[int], timeout_s: float, resend_s: float) -> None:
+    def __init__(self, agent_ids: Iterable[int], timeout_s: float, resend_s: float,
+                 first_timeout_s: float | None = None) -> None:
         self.agent_ids = tuple(sorted(agent_ids))
         self.timeout_s = timeout_s
+        self.first_timeout_s = timeout_s if first_timeout_s is None else first_timeout_s
         self.resend_s = resend_s
+        self._ever_answered: set[int] = set()
         self._first_opened_at: float | None = None
         self.unresponsive: set[int] = set()
         self.ever_unresponsive: set[int] = set()
@@ -89,6 +98,7 @@ class AnswerBook:
         self.unresponsive.discard(agent_id)
         counts = agent_id not in self._answered
         self._answered.add(agent_id)
+        self._ever_answered.add(agent_id)
         return counts, revived
 
     def give_up(self, agent_id: int) -> bool:
@@ -122,8 +132,9 @@ class AnswerBook:
         for agent_id in self.waiting():
             if agent_id in disconnected:
                 reason = "its cmd publisher left the graph"
-            elif now - self._opened_at >= self.timeout_s:
-                reason = f"no answer for {self.timeout_s:g} s"
+            elif now - self._opened_at >= (timeout := self.timeout_s if agent_id in self._ever_answered
+                                           else self.first_timeout_s):
+                reason = f"no answer for {timeout:g} s"
             else:
                 continue
             self.unresponsive.add(agent_id)

@@ -186,7 +186,9 @@ class SimulatorNode(Node):
         self._next_overrun_log = 0
         self._overruns_logged = 0
         self.timing: RunTiming | None = None
-        self._answers = AnswerBook(self.world.agent_ids, self.settings.agent_timeout_s, self.settings.resend_s)
+        # An agent that has answered nothing yet is still starting: the start gate's timeout.
+        self._answers = AnswerBook(self.world.agent_ids, self.settings.agent_timeout_s, self.settings.resend_s,
+                                   first_timeout_s=max(self.settings.agent_timeout_s, self.settings.startup_timeout_s))
         self._gate = ProgressGate(self.settings.participants, self.settings.participant_window,
                                   self.settings.agent_timeout_s)
         self._pending: dict[int, tuple[float, ...]] = {}

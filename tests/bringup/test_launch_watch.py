@@ -132,3 +132,17 @@ def test_watch_summary_takes_the_nearest_sample_at_each_reached_checkpoint(clock
 def test_empty_watch_summary(clock):
     summary = GroundTruthWatch().summary(10.0)
     assert summary.t.size == 0 and summary.wall_s == 0.0 and summary.checkpoints == []
+
+
+def test_an_agent_is_unanswered_at_start_only_after_step_0_and_the_delay():
+    unanswered = launch_watch.unanswered_at_start
+    assert unanswered(100.0, None, set(), [1, 2]) == []  # step 0 not out yet
+    assert unanswered(101.9, 100.0, {1}, [1, 2], after_s=2.0) == []
+    assert unanswered(102.0, 100.0, {1}, [2, 1, 3], after_s=2.0) == [2, 3]
+
+
+def test_an_agent_has_answered_once_its_first_mode_arrived():
+    watch = GroundTruthWatch()
+    assert watch.answered() == set()
+    watch.on_mode(3, types.SimpleNamespace(header=types.SimpleNamespace(stamp=Time(sec=0)), mode=0))
+    assert watch.answered() == {3}

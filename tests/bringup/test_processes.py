@@ -73,6 +73,29 @@ def test_dump_silent_aborts_only_a_silent_child_with_its_stack_in_the_log(tmp_pa
     assert not list(tmp_path.glob("core*"))
 
 
+def test_restart_aborts_the_child_with_its_stacks_and_starts_it_again_on_the_same_log(tmp_path):
+    group = ProcessGroup({"PYTHONFAULTHANDLER": "1", "PATH": os.environ["PATH"]})
+    script = ("import sys, time\nprint('up', flush=True)\ndef deaf():\n    time.sleep(60)\ndeaf()\n")
+    first = group.start("agent_1", [sys.executable, "-c", script], tmp_path / "agent_1.log", niceness=1)
+    log = tmp_path / "agent_1.log"
+    try:
+        deadline = time.monotonic() + 30.0
+        while "up" not in log.read_text() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.3)  # in its sleep by now
+        second = group.restart("agent_1")
+        assert first.poll() == -signal.SIGABRT and second.poll() is None and group.children["agent_1"] is second
+        assert second.argv == first.argv and second.niceness == 1 and second.pid != first.pid
+        while log.read_text().count("up") < 2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        text = log.read_text()
+        assert text.index("in deaf") < text.rindex("up"), text  # the old stacks, then the new process
+        assert group.unexpected_exits() == []  # restarted on purpose
+    finally:
+        group.stop_all(grace_s=5.0)
+    assert not list(tmp_path.glob("core*"))
+
+
 def test_descendants_are_children_and_grandchildren_but_not_the_root():
     spawner = ("import subprocess, sys; c = subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(60)']);"
                " print(c.pid, flush=True); c.wait()")

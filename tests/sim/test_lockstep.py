@@ -51,6 +51,17 @@ def test_a_silent_agent_is_given_up_after_the_timeout_and_taken_back_when_it_ans
                                                                                  (1, "no answer for 2 s")]
 
 
+def test_an_agent_that_never_answered_is_waited_for_up_to_the_first_timeout():
+    book = AnswerBook([0, 1], timeout_s=2.0, resend_s=0.5, first_timeout_s=10.0)
+    book.open(0.0)
+    book.answer(0, True)
+    assert book.poll(9.9).unresponsive == []  # still starting
+    assert book.poll(10.0).unresponsive == [(1, "no answer for 10 s")]
+    assert book.answer(1, True) == (True, True)
+    book.open(11.0)
+    assert book.poll(13.0).unresponsive == [(0, "no answer for 2 s"), (1, "no answer for 2 s")]
+
+
 def test_an_agent_whose_publisher_left_is_given_up_at_once():
     book = AnswerBook([0, 1, 2], timeout_s=60.0, resend_s=0.5)
     book.open(0.0)

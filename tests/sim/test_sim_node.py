@@ -145,9 +145,11 @@ def test_ground_truth_matches_the_commands_and_frames():
 
 
 def test_dead_agent_does_not_hang_the_simulator():
-    result = run(chain(0.5, agent_timeout_s=0.5), lambda c: chain_agents(c, agent_2={"answer": False}))
+    # Agent 2 never answers: it is waited for as long as a start may take (startup_timeout_s), then given up.
+    result = run(chain(0.5, agent_timeout_s=0.5, startup_timeout_s=3.0),
+                 lambda c: chain_agents(c, agent_2={"answer": False}))
     assert result.sim.outcome.exit_code == EXIT_OK
-    assert result.sim.unresponsive == {2}
+    assert result.sim.unresponsive == {2} and result.sim.deaths[0][1:] == (2, "no answer for 3 s")
     assert result.sim.steps == 50
     # Agent 2 never commanded anything: its plant held the initial zero input throughout.
     assert all(tuple(m.vehicles[2].actuators) == (0.0, 0.0) for m in result.truths)
