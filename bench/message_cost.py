@@ -9,7 +9,10 @@
 2. End to end between two processes (Fast DDS shared memory on loopback, the EventsExecutor, the
    lockstep QoS: reliable, keep-last 100, transient local): a BodyMotion ping-pong; CPU per
    message on each side (getrusage) and the round-trip wall time.
-3. The scenario's message traffic per step (published + taken, by process kind) times the
+3. Where a message's CPU goes, in one process (no transport, no wake-ups: a lower bound):
+   a publish with no reader and with one, a take through the EventsExecutor as a message and
+   as raw bytes; the difference of the two takes is rclpy building the Python message.
+4. The scenario's message traffic per step (published + taken, by process kind) times the
    measured CPU per message: the CPU one step needs, against the two cores' budget at the
    control rate. This is the ceiling of a process-per-node lockstep run (docs/realtime.md).
 """
@@ -71,7 +74,8 @@ def _cpu_s() -> float:
 def _node(name: str, domain: int):
     import rclpy
     from rclpy.experimental import EventsExecutor
-    rclpy.init(domain_id=domain)
+    if not rclpy.ok():
+        rclpy.init(domain_id=domain)
     node = rclpy.create_node(name)
     executor = EventsExecutor()
     executor.add_node(node)
@@ -129,6 +133,51 @@ def ping_pong(domain: int, count: int) -> tuple[float, float, float]:
     return (wall1 - wall0) / count * 1e6, (cpu1 - cpu0) / count * 1e6, echo_cpu
 
 
+def one_process_split(domain: int, count: int) -> dict[str, float]:
+    """CPU per BodyMotion [us] in one process, EventsExecutor, batches of 10: ``publish`` with no
+    reader, ``publish to a reader``, and the take of each sample as a ``message`` and as ``raw``
+    bytes (the lockstep QoS: reliable transient-local writer, best-effort reader)."""
+    from rclpy.task import Future
+
+    from hetform_agent.topics import NO_PUBLISHER_EVENTS, NO_SUBSCRIPTION_EVENTS, loop_reader_qos, sensor_qos
+    from hetform_msgs.msg import BodyMotion
+    node, executor = _node("message_cost_split", domain)
+    writer_qos = sensor_qos("lockstep")
+    reader_qos = loop_reader_qos(writer_qos, "lockstep", "best_effort")
+    msg, out = BodyMotion(), {}
+    for case, raw in (("no reader", None), ("message", False), ("raw", True)):
+        topic = f"/bench/message_cost/split_{case.replace(' ', '_')}"
+        publisher = node.create_publisher(BodyMotion, topic, writer_qos, event_callbacks=NO_PUBLISHER_EVENTS)
+        taken = {"n": 0, "batch": Future()}
+
+        def on_sample(_msg, taken=taken) -> None:
+            taken["n"] += 1
+            if taken["n"] % 10 == 0:
+                taken["batch"].set_result(None)
+
+        if raw is not None:
+            node.create_subscription(BodyMotion, topic, on_sample, reader_qos, raw=raw,
+                                     event_callbacks=NO_SUBSCRIPTION_EVENTS)
+        publish_s = total_s = 0.0
+        for batch in range(count // 10 + 20):  # the first 20 batches warm up
+            start = _cpu_s()
+            for _ in range(10):
+                publisher.publish(msg)
+            published = _cpu_s()
+            if raw is not None:
+                executor.spin_until_future_complete(taken["batch"], timeout_sec=5.0)
+                if not taken["batch"].done():
+                    raise SystemExit(f"the {case} subscription took nothing for 5 s")
+                taken["batch"] = Future()
+            if batch >= 20:
+                publish_s += published - start
+                total_s += _cpu_s() - start
+        out["publish" if raw is None else "publish to a reader"] = publish_s / count * 1e6
+        if raw is not None:
+            out[case] = (total_s - publish_s) / count * 1e6
+    return out
+
+
 def step_traffic(scenario) -> dict[str, tuple[int, int]]:
     """Messages (published, taken) per lockstep step, by process kind, unrecorded."""
     edges = len(scenario.edges())
@@ -167,6 +216,11 @@ def main() -> None:
     print(f"BodyMotion ping-pong between two processes ({args.round_trips} round trips): {wall:.0f} us wall "
           f"per round trip; CPU per round trip {cpu:.0f} us here, {echo_cpu:.0f} us in the echo: "
           f"{per_message:.0f} us per message published or taken")
+    split = one_process_split(args.domain, args.round_trips)
+    print(f"BodyMotion in one process ({args.round_trips} messages; no transport or wake-ups): publish "
+          f"{split['publish']:.0f} us with no reader, {split['publish to a reader']:.0f} us to one; take "
+          f"{split['message']:.0f} us as a message, {split['raw']:.0f} us as raw bytes: building the Python "
+          f"message is {split['message'] - split['raw']:.0f} us of a take")
     period = 1.0 / scenario.timing.control_rate_hz
     total = 0
     print(f"{args.scenario}: messages per step (published + taken), {vehicles} vehicles, {len(scenario.edges())} edges")

@@ -12,6 +12,13 @@ summary, i.e. /sim/run_stats), the largest resident set size of an agent node pr
 the simulator process (sampled every 0.2 s from /proc), and the start-up time (launch to first
 step) of the process-per-node run. ``--plot`` draws RTF against N. Every figure depends on the
 machine's other load: the load average is printed with the table.
+
+It also prints the CPU that one step of the process-per-node lockstep run takes, all its
+processes together: the CPU of the run's process tree (sampled with the RSS) between the
+simulator's first step (the time of its "matched ... starting" log line) and its last (that plus
+the wall time of the summary), divided by the steps; start-up and shutdown are left out. Over the
+control period it is the number of cores the graph needs to keep real time: a realtime run on
+two cores holds while it is clearly below 2.
 """
 from __future__ import annotations
 
@@ -21,36 +28,55 @@ import re
 import subprocess
 import tempfile
 import threading
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
 
 from hetform_bringup.generate import ring_formation
 from hetform_bringup.processes import descendants
 from machine import speed_line
+from process_cpu import cpu_seconds
 from runs import run_argv
 
 _RTF = re.compile(r"achieved real-time factor ([0-9.]+)x")
 _OVERRUNS = re.compile(r"^overruns .*?: (\d+) \(([0-9.]+) % of steps\)")
 _STARTUP = re.compile(r"^start-up: first step ([0-9.]+) s")
 _AGENT_ROW = re.compile(r"^\s+(\d+)\s+\d+\s+\d+\s+\d+\s+(\S+)\s+(\S+)\s+(\S+)$")
+_STEPPED = re.compile(r"^\w+: (\d+) steps of ([0-9.]+) ms in ([0-9.]+) s wall")
+_STARTED = re.compile(r"^\[\w+\] \[([0-9.]+)\] \[[^]]*\]: all \d+ agents and \d+ participants matched after")
+SAMPLE_PERIOD_S = 0.2
 
 
 @dataclass
 class RunFigures:
-    """What one ``hetform run`` printed, and the largest RSS per kind of node process [MiB]."""
+    """What one ``hetform run`` printed, the largest RSS per kind of node process [MiB] and the
+    CPU per step of its process tree."""
 
     rtf: float = float("nan")
     overruns_pct: float = float("nan")
     p99_ms: float = float("nan")
     startup_s: float = float("nan")
     kept_up: bool = True
+    cpu_per_step_ms: float = float("nan")
+    period_ms: float = float("nan")
     rss_mib: dict[str, float] = field(default_factory=dict)
+    cpu_samples: list[tuple[float, float]] = field(default_factory=list)
+    """(wall clock [s], CPU of the whole process tree so far [s]), every SAMPLE_PERIOD_S."""
 
 
-def _sample_rss(root: int, peaks: dict[str, float], stop: threading.Event) -> None:
-    """Largest VmRSS of the simulator and of any agent process below ``root``, until ``stop``."""
-    while not stop.wait(0.2):
-        for pid in descendants(root):
+def _sample(root: int, figures: RunFigures, stop: threading.Event) -> None:
+    """Until ``stop``: the largest VmRSS of the simulator and of any agent process below ``root``,
+    and the CPU of ``root`` and every process below it (a process that ended keeps its last reading)."""
+    peaks, last_cpu = figures.rss_mib, {}
+    while not stop.wait(SAMPLE_PERIOD_S):
+        pids = [root, *descendants(root)]
+        for pid in pids:
+            if (cpu := cpu_seconds(pid)) is not None:
+                last_cpu[pid] = cpu
+        figures.cpu_samples.append((time.time(), sum(last_cpu.values())))
+        for pid in pids[1:]:
             try:
                 cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
                 rss_kib = next(int(line.split()[1]) for line in Path(f"/proc/{pid}/status").read_text().splitlines()
@@ -68,13 +94,20 @@ def hetform_run(scenario: Path, duration: float, domain: int, *, in_process: boo
         argv = run_argv(scenario, f"{tmp}/run", domain, duration=duration, in_process=in_process, realtime=realtime)
         proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
         figures, stop = RunFigures(), threading.Event()
-        sampler = threading.Thread(target=_sample_rss, args=(proc.pid, figures.rss_mib, stop), daemon=True)
+        sampler = threading.Thread(target=_sample, args=(proc.pid, figures, stop), daemon=True)
         sampler.start()
         out, _ = proc.communicate()
         stop.set()
         sampler.join()
+        sim_log = Path(f"{tmp}/run/logs/sim.log")
+        started = next((float(m.group(1)) for line in sim_log.read_text(encoding="utf-8").splitlines()
+                        if (m := _STARTED.match(line)) is not None), None) if sim_log.is_file() else None
     p99s = []
     for line in out.splitlines():
+        if (m := _STEPPED.match(line)) is not None and started is not None:
+            figures.period_ms = float(m.group(2))
+            figures.cpu_per_step_ms = _cpu_per_step_ms(figures.cpu_samples, started, float(m.group(3)),
+                                                       int(m.group(1)))
         if (m := _RTF.search(line)) is not None:
             figures.rtf = float(m.group(1))
         elif (m := _OVERRUNS.match(line)) is not None:
@@ -91,6 +124,15 @@ def hetform_run(scenario: Path, duration: float, domain: int, *, in_process: boo
     return figures
 
 
+def _cpu_per_step_ms(samples: list[tuple[float, float]], started: float, wall_s: float, steps: int) -> float:
+    """CPU of the process tree between the first step and the last, per step [ms] (linear
+    interpolation of the samples; nan when the steps did not span two samples)."""
+    if steps <= 0 or not samples or samples[0][0] > started or samples[-1][0] < started + wall_s:
+        return float("nan")
+    wall, cpu = np.array(samples).T
+    return float(np.interp(started + wall_s, wall, cpu) - np.interp(started, wall, cpu)) / steps * 1e3
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--full", action="store_true", help="N = 5, 10, 20, 40 for 20 s (default: 5, 10 for 5 s)")
@@ -105,8 +147,9 @@ def main() -> None:
           " no recording")
     print(speed_line())
     print("| N | lockstep in-process RTF | lockstep process/node RTF | realtime achieved RTF | realtime overruns "
-          "| realtime kept | realtime worst p99 latency | RSS agent / sim process | start-up (process/node) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "| realtime kept | realtime worst p99 latency | CPU per step, process/node (cores for real time) "
+          "| RSS agent / sim process | start-up (process/node) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     rows, held = [], []
     with tempfile.TemporaryDirectory() as tmp:
         for n in sizes:
@@ -120,6 +163,7 @@ def main() -> None:
                 held.append(n)
             print(f"| {n} | {inproc.rtf:.2f}x | {procs.rtf:.2f}x | {real.rtf:.3f}x | {real.overruns_pct:.1f} % "
                   f"| {'yes' if real.kept_up else 'no'} | {real.p99_ms:.1f} ms "
+                  f"| {procs.cpu_per_step_ms:.1f} ms ({procs.cpu_per_step_ms / procs.period_ms:.1f}) "
                   f"| {procs.rss_mib.get('agent', float('nan')):.0f} / "
                   f"{procs.rss_mib.get('sim', float('nan')):.0f} MiB | {procs.startup_s:.1f} s |", flush=True)
     print(f"load average at end {os.getloadavg()[0]:.2f}")
