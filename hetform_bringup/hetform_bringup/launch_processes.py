@@ -89,11 +89,12 @@ def _restart_unanswered(group, watch: GroundTruthWatch, restarted: set[int], rep
     replaced under load (docs/faults.md#deaf-start). A new process gets a new participant; in
     lockstep step 0 is still open, so the run is the one it would have been.
     """
-    live = [int(name[len("agent_"):]) for name, child in group.children.items()
-            if name.startswith("agent_") and child.poll() is None and not child.expected_exit]
+    agents = [int(name[len("agent_"):]) for name in group.children if name.startswith("agent_")]
     for agent in unanswered_at_start(time.monotonic(), watch.first_wall, watch.answered(),
-                                     [a for a in live if a not in restarted]):
+                                     [a for a in agents if a not in restarted]):
         restarted.add(agent)
+        if group.children[f"agent_{agent}"].poll() is not None or group.children[f"agent_{agent}"].expected_exit:
+            continue  # gone or stopped: the exit is reported as any other
         child = group.restart(f"agent_{agent}")
         report(f"warning: agent {agent} did not answer step 0 within {UNANSWERED_START_S:g} s although the simulator"
                f" matched its topics: restarted it (its Python stacks are in {child.log_path})")

@@ -403,22 +403,24 @@ def test_lockstep_timing_has_every_command_on_time():
 
 
 def test_realtime_an_agent_without_fresh_commands_is_silenced_and_rejoins():
-    # Agent 1 does not answer 0.4 <= t < 0.8: its command ages past command_timeout_s (5 periods, 0.1 s).
-    result = run(chain(1.5, mode="realtime", control_rate_hz=50.0),
-                 lambda c: chain_agents(c, mode="realtime", agent_1={"silent": (0.4, 0.8)}))
+    # Agent 1 does not answer 0.4 <= t < 1.0: its command ages past command_timeout_s (5 periods, 0.1 s).
+    # The silence is longer than a stall of the whole test process on a loaded machine (318 ms seen
+    # in CI, with 0.4 s of silence): the simulator's liveness timer must tick while it lasts.
+    result = run(chain(1.8, mode="realtime", control_rate_hz=50.0),
+                 lambda c: chain_agents(c, mode="realtime", agent_1={"silent": (0.4, 1.0)}))
     assert result.sim.outcome.exit_code == EXIT_OK
     deaths = [(t, why) for t, i, why in result.sim.deaths if i == 1]
     # On a loaded machine a realtime agent's commands can also go stale before its silence (a death
-    # and rejoin of their own); the death the silence causes is the last one before 0.9 s.
-    before = [(t, why) for t, why in deaths if t < 0.9]
-    assert before and before[-1][1] == "no command for 0.1 s" and 0.5 <= before[-1][0] < 0.9, deaths
+    # and rejoin of their own); the death the silence causes is the last one before 1.1 s.
+    before = [(t, why) for t, why in deaths if t < 1.1]
+    assert before and before[-1][1] == "no command for 0.1 s" and 0.5 <= before[-1][0] < 1.1, deaths
     died_at = before[-1][0]
     heard = sorted(unique_by_stamp(result.agents[2].links[("relative_pose", 1)]))
     # Silenced from its death until its commands are fresh again, then relayed again.
-    assert not [t for t in heard if died_at + 0.05 < t < 0.8]
-    assert [t for t in heard if t > 0.9]
+    assert not [t for t in heard if died_at + 0.05 < t < 1.0]
+    assert [t for t in heard if t > 1.1]
     applied = {round(stamp_seconds(m.header.stamp), 9): tuple(m.vehicles[1].actuators) for m in result.truths}
-    assert (0.0, 0.0) in [applied[t] for t in applied if 0.55 < t < 0.8]  # the watchdog zeroed it meanwhile
+    assert (0.0, 0.0) in [applied[t] for t in applied if 0.55 < t < 1.0]  # the watchdog zeroed it meanwhile
 
 
 def test_startup_timeout_names_the_missing_agents():
