@@ -82,22 +82,23 @@ class _Interrupted(Exception):
 
 
 def _restart_unanswered(group, watch: GroundTruthWatch, restarted: set[int], report) -> None:
-    """Restart, once, each live agent process that has not answered step 0 in time.
+    """Restart, once, each live agent process that has not answered while the run stands at step 0.
 
     Its topics are matched (the start gate saw them) and it runs, yet it takes nothing: Fast
     DDS can leave a participant listening on a shared-memory port that another process has
     replaced under load (docs/faults.md#deaf-start). A new process gets a new participant; in
     lockstep step 0 is still open, so the run is the one it would have been.
     """
+    latest = watch.latest
     agents = [int(name[len("agent_"):]) for name in group.children if name.startswith("agent_")]
-    for agent in unanswered_at_start(time.monotonic(), watch.first_wall, watch.answered(),
-                                     [a for a in agents if a not in restarted]):
+    for agent in unanswered_at_start(time.monotonic(), None if latest is None else latest[0], watch.last_wall,
+                                     watch.answered(), [a for a in agents if a not in restarted]):
         restarted.add(agent)
         if group.children[f"agent_{agent}"].poll() is not None or group.children[f"agent_{agent}"].expected_exit:
             continue  # gone or stopped: the exit is reported as any other
         child = group.restart(f"agent_{agent}")
-        report(f"warning: agent {agent} did not answer step 0 within {UNANSWERED_START_S:g} s although the simulator"
-               f" matched its topics: restarted it (its Python stacks are in {child.log_path})")
+        report(f"warning: the run has stood at step 0 for {UNANSWERED_START_S:g} s and agent {agent} has not answered"
+               f" although the simulator matched its topics: restarted it (its Python stacks are in {child.log_path})")
 
 
 def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, timings: list | None = None) -> int:

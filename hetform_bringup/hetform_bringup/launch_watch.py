@@ -25,9 +25,10 @@ RUN_STATS_WAIT_S = 2.0
 PROGRESS_PERIOD_S = 0.5
 SUPERVISE_PERIOD_S = 0.01
 UNANSWERED_START_S = 2.0
-"""Wall seconds after step 0 went out by which every agent of a healthy run has answered it (its
-first status on /agent_<i>/mode); an agent process still silent then is restarted, once
-(docs/faults.md#deaf-start). The simulator waits ``agent_timeout_s`` (5 s) before it gives up."""
+"""Wall seconds a lockstep run may stand at step 0 before the launcher restarts, once, each agent
+process whose first status has not arrived on /agent_<i>/mode (docs/faults.md#deaf-start). A
+healthy run answers step 0 within milliseconds; the simulator waits for an agent that has
+answered nothing up to ``startup_timeout_s``."""
 """How often a launcher loop checks its children and the scenario's stop_agent times between
 callbacks [s] (``SpinSlices``; a 20-step participant window lets the simulator run ahead that far)."""
 
@@ -280,15 +281,17 @@ def stop_due_agents(stops: dict[int, float], watch: GroundTruthWatch, stop: Call
             del stops[agent]
 
 
-def unanswered_at_start(now: float, first_step: float | None, answered: Collection[int], candidates: Iterable[int],
-                        after_s: float = UNANSWERED_START_S) -> list[int]:
-    """The ``candidates`` that have not answered step 0 ``after_s`` after it went out (none before).
+def unanswered_at_start(now: float, latest_t: float | None, latest_wall: float | None, answered: Collection[int],
+                        candidates: Iterable[int], after_s: float = UNANSWERED_START_S) -> list[int]:
+    """The ``candidates`` that have not answered a step while the run has stood at step 0 for
+    ``after_s`` (none otherwise: a run that moves on has had every live agent's answer).
 
-    :param now: wall time [s], the clock of ``first_step``.
-    :param first_step: wall time of step 0's ground truth (None: not out yet) [s].
+    :param now: wall time [s], the clock of ``latest_wall``.
+    :param latest_t: simulated time of the newest ground truth (None: none yet) [s].
+    :param latest_wall: wall time it arrived [s].
     :param answered: agents known to have answered a step.
     """
-    if first_step is None or now - first_step < after_s:
+    if latest_t is None or latest_t > 0.0 or latest_wall is None or now - latest_wall < after_s:
         return []
     return sorted(set(candidates) - set(answered))
 

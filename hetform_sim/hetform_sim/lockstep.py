@@ -42,8 +42,8 @@ class AnswerBook:
     until it answers a step again.
 
     An agent that has not answered any step yet is still starting: it is waited for up to
-    ``first_timeout_s``, so that a launcher can replace a process that came up deaf while step
-    0 is still open (docs/faults.md#deaf-start).
+    ``first_timeout_s``, also when its command publisher leaves the graph, so that a launcher
+    can replace a process that came up deaf while step 0 is still open (docs/faults.md#deaf-start).
 
     :param agent_ids: every agent that answers steps.
     :param timeout_s: wall seconds a live agent may leave a step unanswered [s].
@@ -130,7 +130,9 @@ class AnswerBook:
         """
         result = Poll()
         for agent_id in self.waiting():
-            if agent_id in disconnected:
+            # Before its first answer, a publisher that leaves is a process being replaced (the
+            # launcher reports a real exit on its own): the first timeout still applies.
+            if agent_id in disconnected and agent_id in self._ever_answered:
                 reason = "its cmd publisher left the graph"
             elif now - self._opened_at >= (timeout := self.timeout_s if agent_id in self._ever_answered
                                            else self.first_timeout_s):

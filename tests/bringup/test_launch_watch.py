@@ -134,11 +134,13 @@ def test_empty_watch_summary(clock):
     assert summary.t.size == 0 and summary.wall_s == 0.0 and summary.checkpoints == []
 
 
-def test_an_agent_is_unanswered_at_start_only_after_step_0_and_the_delay():
+def test_agents_are_unanswered_only_while_the_run_has_stood_at_step_0_for_the_delay():
     unanswered = launch_watch.unanswered_at_start
-    assert unanswered(100.0, None, set(), [1, 2]) == []  # step 0 not out yet
-    assert unanswered(101.9, 100.0, {1}, [1, 2], after_s=2.0) == []
-    assert unanswered(102.0, 100.0, {1}, [2, 1, 3], after_s=2.0) == [2, 3]
+    assert unanswered(100.0, None, None, set(), [1, 2]) == []  # step 0 not out yet
+    assert unanswered(101.9, 0.0, 100.0, {1}, [1, 2], after_s=2.0) == []
+    assert unanswered(102.0, 0.0, 100.0, {1}, [2, 1, 3], after_s=2.0) == [2, 3]
+    # The run has moved on: every live agent answered step 0, whatever the launcher has heard of them.
+    assert unanswered(102.0, 0.01, 100.0, {1}, [2, 1, 3], after_s=2.0) == []
 
 
 def test_an_agent_has_answered_once_its_first_mode_arrived():

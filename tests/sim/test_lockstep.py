@@ -55,7 +55,7 @@ def test_an_agent_that_never_answered_is_waited_for_up_to_the_first_timeout():
     book = AnswerBook([0, 1], timeout_s=2.0, resend_s=0.5, first_timeout_s=10.0)
     book.open(0.0)
     book.answer(0, True)
-    assert book.poll(9.9).unresponsive == []  # still starting
+    assert book.poll(9.9, disconnected=[1]).unresponsive == []  # still starting (or being replaced)
     assert book.poll(10.0).unresponsive == [(1, "no answer for 10 s")]
     assert book.answer(1, True) == (True, True)
     book.open(11.0)
@@ -65,8 +65,11 @@ def test_an_agent_that_never_answered_is_waited_for_up_to_the_first_timeout():
 def test_an_agent_whose_publisher_left_is_given_up_at_once():
     book = AnswerBook([0, 1, 2], timeout_s=60.0, resend_s=0.5)
     book.open(0.0)
+    for agent in (0, 1, 2):
+        book.answer(agent, True)
+    book.open(0.01)
     book.answer(2, True)
-    poll = book.poll(0.01, disconnected=[1, 2])
+    poll = book.poll(0.02, disconnected=[1, 2])
     assert poll.unresponsive == [(1, "its cmd publisher left the graph")]
     assert book.waiting() == [0]
 
