@@ -37,7 +37,7 @@ import numpy as np
 from hetform_bringup.generate import ring_formation
 from hetform_bringup.processes import descendants
 from machine import speed_line
-from process_cpu import cpu_seconds
+from process_cpu import cpu_seconds, kind_of
 from runs import run_argv
 
 _RTF = re.compile(r"achieved real-time factor ([0-9.]+)x")
@@ -78,13 +78,12 @@ def _sample(root: int, figures: RunFigures, stop: threading.Event) -> None:
         figures.cpu_samples.append((time.time(), sum(last_cpu.values())))
         for pid in pids[1:]:
             try:
-                cmdline = Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+                kind = kind_of(Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode())
                 rss_kib = next(int(line.split()[1]) for line in Path(f"/proc/{pid}/status").read_text().splitlines()
                                if line.startswith("VmRSS:"))
             except (OSError, StopIteration, ValueError):
                 continue
-            kind = "agent" if b"hetform_agent.node" in cmdline else "sim" if b"hetform_sim.node" in cmdline else None
-            if kind is not None:
+            if kind in ("agents", "simulator"):
                 peaks[kind] = max(peaks.get(kind, 0.0), rss_kib / 1024.0)
 
 
@@ -164,8 +163,8 @@ def main() -> None:
             print(f"| {n} | {inproc.rtf:.2f}x | {procs.rtf:.2f}x | {real.rtf:.3f}x | {real.overruns_pct:.1f} % "
                   f"| {'yes' if real.kept_up else 'no'} | {real.p99_ms:.1f} ms "
                   f"| {procs.cpu_per_step_ms:.1f} ms ({procs.cpu_per_step_ms / procs.period_ms:.1f}) "
-                  f"| {procs.rss_mib.get('agent', float('nan')):.0f} / "
-                  f"{procs.rss_mib.get('sim', float('nan')):.0f} MiB | {procs.startup_s:.1f} s |", flush=True)
+                  f"| {procs.rss_mib.get('agents', float('nan')):.0f} / "
+                  f"{procs.rss_mib.get('simulator', float('nan')):.0f} MiB | {procs.startup_s:.1f} s |", flush=True)
     print(f"load average at end {os.getloadavg()[0]:.2f}")
     print("largest N that kept real time (achieved RTF >= 0.99, overruns < 0.5 %): "
           + (str(max(held)) if held else f"none of {sizes}"))

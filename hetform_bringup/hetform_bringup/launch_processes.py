@@ -81,7 +81,8 @@ class _Interrupted(Exception):
     pass
 
 
-def _restart_unanswered(group, watch: GroundTruthWatch, restarted: set[int], report) -> None:
+def _restart_unanswered(group, watch: GroundTruthWatch, latest: tuple[float, float] | None, restarted: set[int],
+                        report) -> None:
     """Restart, once, each live agent process that has not answered while the run stands at step 0.
 
     Its topics are matched (the start gate saw them) and it runs, yet it takes nothing: Fast
@@ -89,14 +90,14 @@ def _restart_unanswered(group, watch: GroundTruthWatch, restarted: set[int], rep
     replaced under load (docs/faults.md#deaf-start). A new process gets a new participant; in
     lockstep step 0 is still open, so the run is the one it would have been.
     """
-    latest = watch.latest
     agents = [int(name[len("agent_"):]) for name in group.children if name.startswith("agent_")]
     for agent in unanswered_at_start(time.monotonic(), None if latest is None else latest[0], watch.last_wall,
                                      watch.answered(), [a for a in agents if a not in restarted]):
         restarted.add(agent)
-        if group.children[f"agent_{agent}"].poll() is not None or group.children[f"agent_{agent}"].expected_exit:
+        old = group.children[f"agent_{agent}"]
+        if old.poll() is not None or old.expected_exit:
             continue  # gone or stopped: the exit is reported as any other
-        child = group.restart(f"agent_{agent}")
+        child = group.restart(old.name)
         report(f"warning: the run has stood at step 0 for {UNANSWERED_START_S:g} s and agent {agent} has not answered"
                f" although the simulator matched its topics: restarted it (its Python stacks are in {child.log_path})")
 
@@ -155,8 +156,8 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
             slices.spin()
             progress.update(watch)
             stop_due_agents(stops, watch, lambda agent: group.kill(f"agent_{agent}"), report)
-            _restart_unanswered(group, watch, restarted, report)
             latest = watch.latest
+            _restart_unanswered(group, watch, latest, restarted, report)
             for child, exit_code in group.unexpected_exits():
                 if child.name != "sim":
                     if child.name.startswith("agent_"):
