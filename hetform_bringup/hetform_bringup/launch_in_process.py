@@ -95,7 +95,7 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
             executor.remove_node(n)
             n.destroy_node()
         context.try_shutdown()
-        group.stop_all()  # the recorder has every step: the simulator waited for its progress
+        group.stop_all(report=report)  # the recorder has every step: the simulator waited for its progress
     print_summary(plan, watch, report, timings)
     return code
 

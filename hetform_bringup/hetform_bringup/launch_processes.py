@@ -25,6 +25,11 @@ RECORDER_NICENESS = 10
 """The recorder process's nice value, in both modes (docs/realtime.md#recording)."""
 
 
+KILLED_SIMULATOR_GRACE_S = 2.0
+"""How long the agents are given to shut down on SIGINT after the simulator was killed [s]: they
+have nothing to save, and one that waits on the dead simulator's locks gets SIGTERM, then SIGKILL."""
+
+
 FIRST_NODES_WAIT_S = 20.0
 """Longest the launcher waits for the simulator and the recorder to join the graph before it starts
 the agents [s] (then it starts them anyway; the simulator's start gate names what is missing)."""
@@ -45,6 +50,24 @@ def _await_in_graph(node, slices, names: list[str]) -> None:
         if all(n in present for n in names):
             return
         slices.spin()
+
+
+def _stop_every_node(group, report) -> None:
+    """Stop the simulator first (nothing new is produced), the recorder last (it gets everything).
+
+    After a simulator killed by a signal the agents get KILLED_SIMULATOR_GRACE_S instead of the
+    usual grace: the simulator may have died holding the lock of a Fast DDS shared-memory port,
+    and every operation of a shutting-down agent on that port then waits for the lock's 1 s
+    timeout (docs/faults.md#killed-simulator). The recorder keeps its whole grace.
+    """
+    from .processes import STOP_GRACE_S
+
+    sim = group.children.get("sim")
+    killed = sim is not None and (sim.poll() or 0) < 0
+    group.stop(["sim"], report=report)
+    group.stop([n for n in group.children if n not in ("sim", "recorder")],
+               KILLED_SIMULATOR_GRACE_S if killed else STOP_GRACE_S, report)
+    group.stop(["recorder"], report=report)
 
 
 def node_argv(kind: str, plan: RunPlan, agent_id: int | None = None) -> list[str]:
@@ -166,8 +189,9 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
                     report(f"error: {child.name} died ({kill_signal_name(exit_code)}) at t = {t}: "
                            f"{child.last_log_line() or 'no output'}; the others continue")
                     code = EXIT_NODE_DIED
-        await_run_stats(executor, watch)
         sim_code = sim.poll()
+        if sim_code >= 0:  # a simulator killed by a signal sent no RunStats: do not wait for them
+            await_run_stats(executor, watch)
         if sim_code < 0:
             latest = watch.latest
             code = EXIT_FAILED
@@ -190,9 +214,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     finally:
         progress.update(watch, force=True)
         progress.close()
-        # The simulator first (nothing new is produced), the recorder last (it gets everything).
-        group.stop(["sim"])
-        group.stop_all(last=["recorder"])
+        _stop_every_node(group, report)
         executor.remove_node(node)
         node.destroy_node()
         context.try_shutdown()

@@ -19,6 +19,10 @@ from typing import Sequence
 
 _PR_SET_PDEATHSIG = 1
 
+STOP_GRACE_S = 10.0
+"""How long a stopped child is given to shut down cleanly on SIGINT before SIGTERM [s]: a
+recorder finalising a long bag needs seconds."""
+
 
 def _die_with_parent() -> None:
     """preexec hook: the kernel sends SIGTERM to the child when the launcher dies."""
@@ -114,27 +118,42 @@ class ProcessGroup:
             child.exit_reported = True
         return ended
 
-    def stop(self, names: Sequence[str], grace_s: float = 10.0) -> None:
-        """Stop the named children together: SIGINT, then SIGTERM, then SIGKILL after grace periods."""
+    def stop(self, names: Sequence[str], grace_s: float = STOP_GRACE_S, report=None) -> list[tuple[str, str]]:
+        """Stop the named children together: SIGINT, then SIGTERM, then SIGKILL after grace periods.
+
+        :param grace_s: how long SIGINT (a clean shutdown) is given before SIGTERM [s].
+        :param report: if given, gets one warning line per child that SIGINT did not stop.
+        :returns: (name, signal name) of each child that SIGINT did not stop within ``grace_s``,
+            with the last signal it was sent (``SIGTERM``, ``SIGKILL``).
+        """
         children = [self.children[n] for n in names if n in self.children]
         for child in children:
             child.expected_exit = True
+        forced: dict[str, str] = {}
         for signum, wait_s in ((signal.SIGINT, grace_s), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
             running = [c for c in children if c.poll() is None]
             if not running:
                 break
             for child in running:
                 child.signal(signum)
+                if signum != signal.SIGINT:
+                    forced[child.name] = signal.Signals(signum).name
             end = time.monotonic() + wait_s
             for child in running:
                 self._wait(child, max(0.0, end - time.monotonic()))
         for child in children:
             child.close_log()
+        for name, signame in forced.items() if report is not None else ():
+            report(f"warning: {name} did not stop within {grace_s:g} s of SIGINT: sent it {signame}")
+        return list(forced.items())
 
-    def stop_all(self, last: Sequence[str] = (), grace_s: float = 10.0) -> None:
-        """Stop every child, those named in ``last`` (e.g. the recorder) after all the others."""
-        self.stop([n for n in self.children if n not in last], grace_s)
-        self.stop([n for n in last if n in self.children], grace_s)
+    def stop_all(self, last: Sequence[str] = (), grace_s: float = STOP_GRACE_S, report=None) -> list[tuple[str, str]]:
+        """Stop every child, those named in ``last`` (e.g. the recorder) after all the others.
+
+        :returns: as :meth:`stop`, for both groups.
+        """
+        return (self.stop([n for n in self.children if n not in last], grace_s, report)
+                + self.stop([n for n in last if n in self.children], grace_s, report))
 
     @staticmethod
     def _wait(child: Child, timeout_s: float) -> None:

@@ -32,7 +32,9 @@ reader its writer), and while the run's other participants still discover each o
 samples more were lost (docs/design.md#qos). A re-send after 50 ms instead of resend_s keeps
 such a loss from stalling the start."""
 START_WINDOW_S = 2.0
-"""Wall seconds after the first step during which steps are re-sent every START_RESEND_S [s]."""
+"""Wall seconds after the first step during which steps are re-sent every START_RESEND_S [s]
+(then every resend_s, also a step 0 that is still open: 20 re-sends per second to a deaf agent
+for the seconds of its restart were load on a start that is short of CPU already)."""
 
 
 class AnswerBook:
@@ -76,9 +78,10 @@ class AnswerBook:
 
     @property
     def resend_period_s(self) -> float:
-        """The open step's re-send period [s]."""
+        """The open step's re-send period [s]: short until START_WINDOW_S after the first step,
+        also for a step that stays open past it (step 0 while a deaf agent is restarted)."""
         first = self._first_opened_at
-        starting = first is not None and self._opened_at - first < START_WINDOW_S
+        starting = first is not None and self._resent_at - first < START_WINDOW_S
         return min(self.resend_s, START_RESEND_S) if starting else self.resend_s
 
     def answer(self, agent_id: int, current: bool) -> tuple[bool, bool]:

@@ -19,6 +19,7 @@ from rclpy.node import Node
 
 from hetform_bringup.bag import recover
 from hetform_bringup.cli import main as hetform
+from hetform_bringup.launch_processes import KILLED_SIMULATOR_GRACE_S
 from hetform_bringup.processes import descendants as children, process_exists
 from hetform_bringup.report import load_run, make_report
 from hetform_bringup.scenario import resolve
@@ -215,7 +216,10 @@ def test_a_sigkilled_simulator_ends_the_run_with_an_error_and_a_readable_bag(tmp
         if proc.poll() is None:
             proc.kill()
     _no_process_left(pids)
-    assert ended_s < AGENT_TIMEOUT_S + 1.0, ended_s  # no hang
+    # No hang: an agent stuck on the dead simulator's shared-memory locks is sent SIGTERM after the
+    # shortened grace (then SIGKILL 3 s on), and the recorder finalises the bag at its nice 10.
+    assert ended_s < KILLED_SIMULATOR_GRACE_S + 3.0 + 3.0, ended_s
+    assert "warning: recorder did not stop" not in out, out  # it finalised the bag on SIGINT
     assert proc.returncode == 1, out
     assert re.search(r"^error: the simulator was killed by SIGKILL at t = [\d.]+ s: the run is incomplete;"
                      r" stopping every node$", out, re.M), out

@@ -43,6 +43,27 @@ def test_stop_all_stops_a_running_child_with_sigint(tmp_path):
     assert group.alive_pids() == []
 
 
+def test_a_child_that_ignores_sigint_gets_sigterm_after_the_grace_and_is_reported(tmp_path):
+    group = ProcessGroup({})
+    code = ("import signal, time\n"
+            "signal.signal(signal.SIGINT, signal.SIG_IGN)\n"
+            "print('up', flush=True)\n"
+            "time.sleep(60)\n")
+    stubborn = group.start("agent_2", [sys.executable, "-c", code], tmp_path / "agent_2.log")
+    polite = group.start("agent_1", [sys.executable, "-c", "import time; print('up', flush=True); time.sleep(60)"],
+                         tmp_path / "agent_1.log")
+    deadline = time.monotonic() + 30.0
+    while not all("up" in (tmp_path / f"{n}.log").read_text() for n in ("agent_1", "agent_2")) \
+            and time.monotonic() < deadline:
+        time.sleep(0.05)
+    lines: list[str] = []
+    started = time.monotonic()
+    assert group.stop(["agent_1", "agent_2"], grace_s=0.5, report=lines.append) == [("agent_2", "SIGTERM")]
+    assert time.monotonic() - started < 3.0  # the grace, then SIGTERM ends it at once
+    assert (polite.poll(), stubborn.poll()) == (-signal.SIGINT, -signal.SIGTERM)
+    assert lines == ["warning: agent_2 did not stop within 0.5 s of SIGINT: sent it SIGTERM"]
+
+
 def test_an_unexpected_exit_is_reported_once(tmp_path):
     group = ProcessGroup({})
     child = group.start("crasher", [sys.executable, "-c", "raise SystemExit(3)"], tmp_path / "crasher.log")

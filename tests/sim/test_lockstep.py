@@ -130,6 +130,10 @@ def test_steps_of_the_first_two_seconds_are_re_sent_quickly_the_others_every_res
     assert book.resend_period_s == 0.05 and book.poll(1.95).resend == [0, 1]
     book.open(2.0)
     assert book.poll(2.45).resend == [] and book.poll(2.5).resend == [0, 1] and book.resend_period_s == 0.5
+    held = AnswerBook([0], 5.0, resend_s=0.5)
+    held.open(0.0)  # step 0 stays open past the window (an agent being restarted)
+    assert [held.poll(t / 100).resend for t in range(195, 201)] == [[0], [], [], [], [], [0]]
+    assert held.resend_period_s == 0.5 and held.poll(2.45).resend == [] and held.poll(2.5).resend == [0]
     short = AnswerBook([0], 5.0, resend_s=0.01)
     short.open(0.0)
     assert short.resend_period_s == 0.01  # a shorter resend_s is kept
