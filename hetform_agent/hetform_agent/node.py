@@ -295,24 +295,31 @@ def _params_files(argv: Sequence[str]) -> list[str]:
     return files
 
 
-def bootstrap_agent_id(argv: Sequence[str], context: Context | None = None) -> int:
+def id_probe(context: Context | None = None) -> Node:
+    """The node that :func:`bootstrap_agent_id` reads the id with: ``controller``, in the namespace
+    of any ``__ns`` remapping, with no services and no topics.
+
+    Destroy it only once the agent's own node exists: the last node of a context takes the
+    process's DDS participant with it, so a probe destroyed first made every agent start two
+    participants, the first one discovered by the whole graph and dropped again.
+    """
+    return Node(NODE_NAME, context=context, start_parameter_services=False, enable_rosout=False)
+
+
+def bootstrap_agent_id(argv: Sequence[str], probe: Node) -> int:
     """The agent id from the ``id`` parameter, read before the node whose namespace it fixes.
 
-    A probe node ``controller`` (in the namespace of any ``__ns`` remapping) reads ``-p id:=<n>``,
-    ``/**`` and its own section; failing that, a params file with exactly one
-    ``/agent_<n>/controller`` section gives its ``id``.
+    The probe (:func:`id_probe`) reads ``-p id:=<n>``, ``/**`` and its own section; failing
+    that, a params file with exactly one ``/agent_<n>/controller`` section gives its ``id``.
 
     :param argv: the process arguments (with ``--ros-args``).
-    :param context: the initialised rclpy context.
+    :param probe: the probe node.
     :raises AgentConfigError: no id, or an ambiguous one.
     """
-    probe = Node(NODE_NAME, context=context, start_parameter_services=False, enable_rosout=False)
     try:
         agent_id = probe.declare_parameter("id", _T.INTEGER).value
     except ParameterException:
         raise AgentConfigError("parameter id must be an integer") from None
-    finally:
-        probe.destroy_node()
     if agent_id is not None:
         return agent_id
     found = set()
@@ -343,9 +350,12 @@ def main(args: list[str] | None = None) -> int:
     """
     argv = list(sys.argv if args is None else args)
     rclpy.init(args=argv)
+    probe = id_probe()
     node = None
     try:
-        node = AgentNode(bootstrap_agent_id(argv))
+        node = AgentNode(bootstrap_agent_id(argv, probe))
+        probe.destroy_node()
+        probe = None
         executor = make_executor()
         executor.add_node(node)
         spin_until_done(executor, Future())  # until shutdown (SIGINT/SIGTERM)
@@ -355,8 +365,9 @@ def main(args: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
-            node.destroy_node()
+        for created in (probe, node):
+            if created is not None:
+                created.destroy_node()
         rclpy.try_shutdown()
     return EXIT_OK
 

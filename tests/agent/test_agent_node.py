@@ -21,7 +21,7 @@ from hetform_agent.conversions import stamp_ns
 from hetform_agent.agent_parameters import AgentConfigError, build_setup
 from hetform_agent.inbox import LatestInbox, LockstepInbox
 from hetform_agent.motion import Motion
-from hetform_agent.node import AgentNode
+from hetform_agent.node import AgentNode, id_probe
 from hetform_agent.vehicles import PARAMETER_SETS
 from hetform_bringup.testing import wait_for
 from hetform_msgs.msg import FormationStatus
@@ -359,6 +359,32 @@ def test_main_exits_with_one_line_on_bad_parameters(domain_id, tmp_path):
     assert [line for line in err.splitlines() if line.strip()] == [
         "hetform_agent: error: vehicle.kind must be one of vessel_diagonal, vessel_coupled, diff_drive, pvtol, "
         "got 'boat'"]
+
+
+def test_main_destroys_the_id_probe_only_once_the_agent_node_exists(monkeypatch, domain_id, capsys):
+    """Else the probe, the context's last node, takes the DDS participant with it and the agent
+    starts a second one."""
+    import hetform_agent.node as agent_node
+    from rclpy._rclpy_pybind11 import InvalidHandle
+
+    probes, names_seen = [], []
+
+    def probe(context=None):
+        probes.append(id_probe(context))
+        return probes[-1]
+
+    def agent(agent_id):
+        names_seen.append((agent_id, probes[0].get_name()))  # raises InvalidHandle once destroyed
+        raise AgentConfigError("stop here")
+
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(domain_id))
+    monkeypatch.setattr(agent_node, "id_probe", probe)
+    monkeypatch.setattr(agent_node, "AgentNode", agent)
+    assert agent_node.main(["hetform_agent", "--ros-args", "-p", "id:=3"]) == 2
+    assert names_seen == [(3, "controller")]
+    with pytest.raises(InvalidHandle):
+        probes[0].get_name()  # destroyed on the way out
+    assert capsys.readouterr().err.strip() == "hetform_agent: error: stop here"
 
 
 def test_main_reads_its_id_from_the_params_file_and_stops_cleanly(ros_context, executor, domain_id, tmp_path):
