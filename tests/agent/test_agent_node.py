@@ -361,6 +361,7 @@ def test_main_exits_with_one_line_on_bad_parameters(domain_id, tmp_path):
         "got 'boat'"]
 
 
+@pytest.mark.slow
 def test_main_destroys_the_id_probe_only_once_the_agent_node_exists(monkeypatch, domain_id, capsys):
     """Else the probe, the context's last node, takes the DDS participant with it and the agent
     starts a second one."""
