@@ -21,6 +21,15 @@ def _run(group: ProcessGroup, name: str, code: str, tmp_path, niceness: int = 0)
     return (tmp_path / f"{name}.log").read_text().strip()
 
 
+def _started(group: ProcessGroup, name: str, code: str, tmp_path):
+    """Start ``code`` as child ``name`` and wait until it has printed ``up`` (its set-up is done)."""
+    child = group.start(name, [sys.executable, "-c", code], tmp_path / f"{name}.log")
+    deadline = time.monotonic() + 30.0
+    while "up" not in (tmp_path / f"{name}.log").read_text() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return child
+
+
 def test_a_child_gets_the_niceness_it_is_started_with(tmp_path):
     group = ProcessGroup({})
     base = int(_run(group, "base", "import os; print(os.nice(0))", tmp_path))
@@ -33,10 +42,7 @@ def test_stop_all_stops_a_running_child_with_sigint(tmp_path):
             "signal.signal(signal.SIGINT, lambda *_: (print('got SIGINT', flush=True), sys.exit(0)))\n"
             "print('up', flush=True)\n"
             "time.sleep(60)\n")
-    child = group.start("sleeper", [sys.executable, "-c", code], tmp_path / "sleeper.log")
-    deadline = time.monotonic() + 30.0
-    while "up" not in (tmp_path / "sleeper.log").read_text() and time.monotonic() < deadline:
-        time.sleep(0.05)  # its SIGINT handler is installed once it printed
+    child = _started(group, "sleeper", code, tmp_path)  # its SIGINT handler is installed
     group.stop_all(grace_s=10.0)
     assert child.poll() == 0
     assert "got SIGINT" in (tmp_path / "sleeper.log").read_text()
@@ -49,13 +55,8 @@ def test_a_child_that_ignores_sigint_gets_sigterm_after_the_grace_and_is_reporte
             "signal.signal(signal.SIGINT, signal.SIG_IGN)\n"
             "print('up', flush=True)\n"
             "time.sleep(60)\n")
-    stubborn = group.start("agent_2", [sys.executable, "-c", code], tmp_path / "agent_2.log")
-    polite = group.start("agent_1", [sys.executable, "-c", "import time; print('up', flush=True); time.sleep(60)"],
-                         tmp_path / "agent_1.log")
-    deadline = time.monotonic() + 30.0
-    while not all("up" in (tmp_path / f"{n}.log").read_text() for n in ("agent_1", "agent_2")) \
-            and time.monotonic() < deadline:
-        time.sleep(0.05)
+    stubborn = _started(group, "agent_2", code, tmp_path)
+    polite = _started(group, "agent_1", "import time; print('up', flush=True); time.sleep(60)", tmp_path)
     lines: list[str] = []
     started = time.monotonic()
     assert group.stop(["agent_1", "agent_2"], grace_s=0.5, report=lines.append) == [("agent_2", "SIGTERM")]
