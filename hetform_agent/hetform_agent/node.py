@@ -350,9 +350,9 @@ def main(args: list[str] | None = None) -> int:
     """
     argv = list(sys.argv if args is None else args)
     rclpy.init(args=argv)
-    probe = id_probe()
-    node = None
+    probe = node = None
     try:
+        probe = id_probe()
         node = AgentNode(bootstrap_agent_id(argv, probe))
         probe.destroy_node()
         probe = None
