@@ -19,15 +19,34 @@ run. :class:`SpinSlices` ends each slice with a timer instead.
 from __future__ import annotations
 
 import os
+import signal
 
 from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
-from rclpy.executors import Executor, SingleThreadedExecutor
+from rclpy.exceptions import InvalidHandle
+from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.task import Future
 
 SPIN_POLL_S = 0.5
 """Longest one spin call may block before the loop checks again [s]."""
+
+
+def sigint_through_rclpy_only() -> None:
+    """Make rclpy's shutdown the only effect of SIGINT in a node process; call before ``rclpy.init``.
+
+    rclpy's handler shuts the context down (the spin then ends with ExternalShutdownException)
+    and then calls the handler installed before it, by default Python's, which raises
+    KeyboardInterrupt wherever the main thread is at that moment, the clean-up after the
+    shutdown included, where nothing catches it. A no-op Python handler, unlike SIG_IGN, is not
+    inherited by a program the process executes.
+    """
+    signal.signal(signal.SIGINT, _no_keyboard_interrupt)
+
+
+def _no_keyboard_interrupt(_signum, _frame) -> None:
+    """rclpy has already shut the context down."""
 
 
 def make_executor(context: Context | None = None, message_info: bool = False) -> Executor:
@@ -48,9 +67,15 @@ def spin_until_done(executor: Executor, future: Future) -> None:
     noticed within SPIN_POLL_S.
     """
     while not future.done():
-        executor.spin_until_future_complete(future, timeout_sec=SPIN_POLL_S)
+        try:
+            executor.spin_until_future_complete(future, timeout_sec=SPIN_POLL_S)
+        except (_rclpy.RCLError, InvalidHandle):
+            # A callback that was running when the shutdown came finds its context gone (e.g. the
+            # simulator's start gate counting a publisher's subscribers): that is the shutdown.
+            if executor.context.ok():
+                raise
+            raise ExternalShutdownException() from None
         if not executor.context.ok():
-            from rclpy.executors import ExternalShutdownException
             raise ExternalShutdownException()
 
 

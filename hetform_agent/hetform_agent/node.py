@@ -50,7 +50,7 @@ from .conversions import (
     body_motion, control_input_message, fill_control_input, fill_formation_status, formation_status_message, gnss_xy,
     relative_pose, stamp_ns,
 )
-from .executors import make_executor, spin_until_done
+from .executors import make_executor, sigint_through_rclpy_only, spin_until_done
 from .inbox import LatestInbox, LockstepInbox, StepInputs
 from .motion import NeighborSample
 from .paths import REFERENCE_ID, reference_sample
@@ -349,6 +349,7 @@ def main(args: list[str] | None = None) -> int:
     :returns: the exit code: 0 after a clean shutdown, 2 for bad parameters (one line on stderr).
     """
     argv = list(sys.argv if args is None else args)
+    sigint_through_rclpy_only()
     rclpy.init(args=argv)
     probe = node = None
     try:

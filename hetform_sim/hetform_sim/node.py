@@ -78,7 +78,7 @@ from hetform_agent.common import (
     EXIT_BAD_PARAMETERS, EXIT_DIVERGED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, LEADER_ID,
     stamp_to_ns,
 )
-from hetform_agent.executors import make_executor, spin_until_done
+from hetform_agent.executors import make_executor, sigint_through_rclpy_only, spin_until_done
 from hetform_msgs.msg import AgentEvent, BodyMotion, ControlInput, GroundTruth, RelativePose, RunStats
 
 from .lockstep import AnswerBook, ProgressGate
@@ -680,6 +680,7 @@ def main(args: list[str] | None = None) -> int:
     :returns: exit code 0 (completed), 1 (could not start), 2 (bad parameters), 3 (diverged),
         130 (interrupted); for non-zero codes the one-line reason goes to stderr.
     """
+    sigint_through_rclpy_only()
     try:
         rclpy.init(args=args)
     except _rclpy.RCLError as err:  # e.g. an unreadable --params-file

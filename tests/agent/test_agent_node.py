@@ -381,7 +381,11 @@ def test_main_destroys_the_id_probe_only_once_the_agent_node_exists(monkeypatch,
     monkeypatch.setenv("ROS_DOMAIN_ID", str(domain_id))
     monkeypatch.setattr(agent_node, "id_probe", probe)
     monkeypatch.setattr(agent_node, "AgentNode", agent)
-    assert agent_node.main(["hetform_agent", "--ros-args", "-p", "id:=3"]) == 2
+    pytest_sigint = signal.getsignal(signal.SIGINT)
+    try:
+        assert agent_node.main(["hetform_agent", "--ros-args", "-p", "id:=3"]) == 2
+    finally:
+        signal.signal(signal.SIGINT, pytest_sigint)  # main replaced it (executors.sigint_through_rclpy_only)
     assert names_seen == [(3, "controller")]
     with pytest.raises(InvalidHandle):
         probes[0].get_name()  # destroyed on the way out

@@ -1,14 +1,18 @@
 """The executors of a run: the EventsExecutor's finite-timeout spins and wall-time slices (hetform_agent.executors)."""
 from __future__ import annotations
 
+import os
+import signal
 import time
+
+import pytest
 
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.task import Future
 from std_msgs.msg import Int64
 
-from hetform_agent.executors import SpinSlices, make_executor, spin_until_done
+from hetform_agent.executors import SpinSlices, make_executor, sigint_through_rclpy_only, spin_until_done
 
 
 def _ticking_node(ros_context, ticks: list):
@@ -83,3 +87,30 @@ def test_spin_until_done_returns_once_the_future_completes(ros_context):
     executor.remove_node(node)
     node.destroy_node()
     assert future.result() is True and time.monotonic() - start < 0.45  # well before SPIN_POLL_S
+
+
+def test_after_sigint_through_rclpy_only_a_sigint_raises_no_keyboard_interrupt():
+    pytest_sigint = signal.getsignal(signal.SIGINT)
+    try:
+        sigint_through_rclpy_only()
+        os.kill(os.getpid(), signal.SIGINT)  # with Python's default handler: KeyboardInterrupt here
+        time.sleep(0.05)
+    finally:
+        signal.signal(signal.SIGINT, pytest_sigint)
+
+
+def test_a_callback_that_meets_the_shutdown_ends_the_spin_as_a_shutdown(ros_context):
+    from rclpy.executors import ExternalShutdownException
+
+    node = Node("gate", context=ros_context)
+    publisher = node.create_publisher(Int64, "counted", 1)
+
+    def tick():
+        ros_context.shutdown()  # what rclpy's SIGINT handler does, here while this callback runs
+        publisher.get_subscription_count()  # RCLError: the publisher's context is invalid
+
+    node.create_timer(0.01, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+    executor = make_executor(ros_context)
+    executor.add_node(node)
+    with pytest.raises(ExternalShutdownException):
+        spin_until_done(executor, Future())

@@ -59,10 +59,11 @@ def test_a_child_that_ignores_sigint_gets_sigterm_after_the_grace_and_is_reporte
     polite = _started(group, "agent_1", "import time; print('up', flush=True); time.sleep(60)", tmp_path)
     lines: list[str] = []
     started = time.monotonic()
-    assert group.stop(["agent_1", "agent_2"], grace_s=0.5, report=lines.append) == [("agent_2", "SIGTERM")]
-    assert time.monotonic() - started < 3.0  # the grace, then SIGTERM ends it at once
+    # A grace that a loaded machine's interpreter needs to end on KeyboardInterrupt (0.5 s was not, in CI).
+    assert group.stop(["agent_1", "agent_2"], grace_s=3.0, report=lines.append) == [("agent_2", "SIGTERM")]
+    assert time.monotonic() - started < 3.0 + 3.0  # the grace, then SIGTERM ends it at once
     assert (polite.poll(), stubborn.poll()) == (-signal.SIGINT, -signal.SIGTERM)
-    assert lines == ["warning: agent_2 did not stop within 0.5 s of SIGINT: sent it SIGTERM"]
+    assert lines == ["warning: agent_2 did not stop within 3 s of SIGINT: sent it SIGTERM"]
 
 
 def test_an_unexpected_exit_is_reported_once(tmp_path):

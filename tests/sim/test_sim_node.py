@@ -470,8 +470,10 @@ def test_main_exits_cleanly_on_sigint(tmp_path, domain_id):
             if "waiting for agent 1" in line:
                 break
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(30) == 130
-        assert proc.stderr.read().strip().splitlines()[-1] == "interrupted"
+        code = proc.wait(30)
+        err = proc.stderr.read()
+        assert code == 130, err  # once 1 in CI, its stderr not kept
+        assert err.strip().splitlines()[-1] == "interrupted"
     finally:
         proc.kill()
         proc.wait(10)
