@@ -32,6 +32,11 @@ from rclpy.task import Future
 SPIN_POLL_S = 0.5
 """Longest one spin call may block before the loop checks again [s]."""
 
+SHUTDOWN_ERRORS = (_rclpy.RCLError, InvalidHandle)
+"""What a ROS call raises once its context has been shut down, e.g. by SIGINT while a node is
+being built or a callback runs (it can have other causes: check the context before calling it
+a shutdown)."""
+
 
 def sigint_through_rclpy_only() -> None:
     """Make rclpy's shutdown the only effect of SIGINT in a node process; call before ``rclpy.init``.
@@ -69,7 +74,7 @@ def spin_until_done(executor: Executor, future: Future) -> None:
     while not future.done():
         try:
             executor.spin_until_future_complete(future, timeout_sec=SPIN_POLL_S)
-        except (_rclpy.RCLError, InvalidHandle):
+        except SHUTDOWN_ERRORS:
             # A callback that was running when the shutdown came finds its context gone (e.g. the
             # simulator's start gate counting a publisher's subscribers): that is the shutdown.
             if executor.context.ok():

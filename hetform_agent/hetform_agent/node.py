@@ -50,7 +50,7 @@ from .conversions import (
     body_motion, control_input_message, fill_control_input, fill_formation_status, formation_status_message, gnss_xy,
     relative_pose, stamp_ns,
 )
-from .executors import make_executor, sigint_through_rclpy_only, spin_until_done
+from .executors import SHUTDOWN_ERRORS, make_executor, sigint_through_rclpy_only, spin_until_done
 from .inbox import LatestInbox, LockstepInbox, StepInputs
 from .motion import NeighborSample
 from .paths import REFERENCE_ID, reference_sample
@@ -365,6 +365,10 @@ def main(args: list[str] | None = None) -> int:
         return EXIT_BAD_PARAMETERS
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except SHUTDOWN_ERRORS:
+        if rclpy.ok():
+            raise
+        # Interrupted while the node was being built (its parameter declarations publish).
     finally:
         for created in (probe, node):
             if created is not None:

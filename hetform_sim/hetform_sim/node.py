@@ -78,7 +78,7 @@ from hetform_agent.common import (
     EXIT_BAD_PARAMETERS, EXIT_DIVERGED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, LEADER_ID,
     stamp_to_ns,
 )
-from hetform_agent.executors import make_executor, sigint_through_rclpy_only, spin_until_done
+from hetform_agent.executors import SHUTDOWN_ERRORS, make_executor, sigint_through_rclpy_only, spin_until_done
 from hetform_msgs.msg import AgentEvent, BodyMotion, ControlInput, GroundTruth, RelativePose, RunStats
 
 from .lockstep import AnswerBook, ProgressGate
@@ -692,6 +692,12 @@ def main(args: list[str] | None = None) -> int:
         print(f"hetform_sim: {err}", file=sys.stderr)
         rclpy.try_shutdown()
         return EXIT_BAD_PARAMETERS
+    except SHUTDOWN_ERRORS:
+        if rclpy.ok():
+            raise
+        print("interrupted", file=sys.stderr)  # while the node was being built
+        rclpy.try_shutdown()
+        return EXIT_INTERRUPTED
     executor = make_executor()
     executor.add_node(node)
     try:

@@ -56,10 +56,12 @@ def test_a_child_that_ignores_sigint_gets_sigterm_after_the_grace_and_is_reporte
             "print('up', flush=True)\n"
             "time.sleep(60)\n")
     stubborn = _started(group, "agent_2", code, tmp_path)
-    polite = _started(group, "agent_1", "import time; print('up', flush=True); time.sleep(60)", tmp_path)
+    # Its own SIGINT handler: a suite started in the background (`.ci/run &`) passes SIGINT on ignored.
+    polite_code = ("import signal, time\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n"
+                   "print('up', flush=True)\ntime.sleep(60)\n")
+    polite = _started(group, "agent_1", polite_code, tmp_path)
     lines: list[str] = []
     started = time.monotonic()
-    # A grace that a loaded machine's interpreter needs to end on KeyboardInterrupt (0.5 s was not, in CI).
     assert group.stop(["agent_1", "agent_2"], grace_s=3.0, report=lines.append) == [("agent_2", "SIGTERM")]
     assert time.monotonic() - started < 3.0 + 3.0  # the grace, then SIGTERM ends it at once
     assert (polite.poll(), stubborn.poll()) == (-signal.SIGINT, -signal.SIGTERM)
