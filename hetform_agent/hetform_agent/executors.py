@@ -18,11 +18,14 @@ run. :class:`SpinSlices` ends each slice with a timer instead.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
+from typing import Iterator
 
 from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
+from rclpy.utilities import get_default_context
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -32,10 +35,25 @@ from rclpy.task import Future
 SPIN_POLL_S = 0.5
 """Longest one spin call may block before the loop checks again [s]."""
 
-SHUTDOWN_ERRORS = (_rclpy.RCLError, InvalidHandle)
-"""What a ROS call raises once its context has been shut down, e.g. by SIGINT while a node is
-being built or a callback runs (it can have other causes: check the context before calling it
-a shutdown)."""
+_SHUTDOWN_ERRORS = (_rclpy.RCLError, InvalidHandle)
+
+
+@contextlib.contextmanager
+def shutdown_errors_as_shutdown(context: Context | None = None) -> Iterator[None]:
+    """Turn what a ROS call raises once ``context`` (default: rclpy's) has been shut down into
+    ExternalShutdownException.
+
+    A SIGINT can shut the context down while a node is being built (its parameter declarations
+    publish) or while a callback runs; the next ROS call then raises ``RCLError`` ("context is
+    invalid") or ``InvalidHandle``. While the context is still up, those errors have another
+    cause and pass unchanged.
+    """
+    try:
+        yield
+    except _SHUTDOWN_ERRORS:
+        if (context or get_default_context()).ok():
+            raise
+        raise ExternalShutdownException() from None
 
 
 def sigint_through_rclpy_only() -> None:
@@ -72,14 +90,10 @@ def spin_until_done(executor: Executor, future: Future) -> None:
     noticed within SPIN_POLL_S.
     """
     while not future.done():
-        try:
+        # A callback that was running when the shutdown came (e.g. the simulator's start gate
+        # counting a publisher's subscribers) meets the dead context.
+        with shutdown_errors_as_shutdown(executor.context):
             executor.spin_until_future_complete(future, timeout_sec=SPIN_POLL_S)
-        except SHUTDOWN_ERRORS:
-            # A callback that was running when the shutdown came finds its context gone (e.g. the
-            # simulator's start gate counting a publisher's subscribers): that is the shutdown.
-            if executor.context.ok():
-                raise
-            raise ExternalShutdownException() from None
         if not executor.context.ok():
             raise ExternalShutdownException()
 

@@ -50,7 +50,7 @@ from .conversions import (
     body_motion, control_input_message, fill_control_input, fill_formation_status, formation_status_message, gnss_xy,
     relative_pose, stamp_ns,
 )
-from .executors import SHUTDOWN_ERRORS, make_executor, sigint_through_rclpy_only, spin_until_done
+from .executors import make_executor, shutdown_errors_as_shutdown, sigint_through_rclpy_only, spin_until_done
 from .inbox import LatestInbox, LockstepInbox, StepInputs
 from .motion import NeighborSample
 from .paths import REFERENCE_ID, reference_sample
@@ -354,7 +354,8 @@ def main(args: list[str] | None = None) -> int:
     probe = node = None
     try:
         probe = id_probe()
-        node = AgentNode(bootstrap_agent_id(argv, probe))
+        with shutdown_errors_as_shutdown():  # a SIGINT while the node is being built
+            node = AgentNode(bootstrap_agent_id(argv, probe))
         probe.destroy_node()
         probe = None
         executor = make_executor()
@@ -365,10 +366,6 @@ def main(args: list[str] | None = None) -> int:
         return EXIT_BAD_PARAMETERS
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except SHUTDOWN_ERRORS:
-        if rclpy.ok():
-            raise
-        # Interrupted while the node was being built (its parameter declarations publish).
     finally:
         for created in (probe, node):
             if created is not None:

@@ -147,13 +147,11 @@ class ProcessGroup:
             report(f"warning: {name} did not stop within {grace_s:g} s of SIGINT: sent it {signame}")
         return list(forced.items())
 
-    def stop_all(self, last: Sequence[str] = (), grace_s: float = STOP_GRACE_S, report=None) -> list[tuple[str, str]]:
-        """Stop every child, those named in ``last`` (e.g. the recorder) after all the others.
-
-        :returns: as :meth:`stop`, for both groups.
-        """
-        return (self.stop([n for n in self.children if n not in last], grace_s, report)
-                + self.stop([n for n in last if n in self.children], grace_s, report))
+    def stop_all(self, last: Sequence[str] = (), grace_s: float = STOP_GRACE_S, report=None) -> None:
+        """Stop every child, those named in ``last`` (e.g. the recorder) after all the others
+        (``report`` as for :meth:`stop`)."""
+        self.stop([n for n in self.children if n not in last], grace_s, report)
+        self.stop([n for n in last if n in self.children], grace_s, report)
 
     @staticmethod
     def _wait(child: Child, timeout_s: float) -> None:

@@ -78,7 +78,9 @@ from hetform_agent.common import (
     EXIT_BAD_PARAMETERS, EXIT_DIVERGED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, LEADER_ID,
     stamp_to_ns,
 )
-from hetform_agent.executors import SHUTDOWN_ERRORS, make_executor, sigint_through_rclpy_only, spin_until_done
+from hetform_agent.executors import (
+    make_executor, shutdown_errors_as_shutdown, sigint_through_rclpy_only, spin_until_done,
+)
 from hetform_msgs.msg import AgentEvent, BodyMotion, ControlInput, GroundTruth, RelativePose, RunStats
 
 from .lockstep import AnswerBook, ProgressGate
@@ -687,15 +689,14 @@ def main(args: list[str] | None = None) -> int:
         print(f"hetform_sim: {str(err).split(', at ')[0]}", file=sys.stderr)
         return EXIT_BAD_PARAMETERS
     try:
-        node = SimulatorNode()
+        with shutdown_errors_as_shutdown():
+            node = SimulatorNode()
     except SimulatorParameterError as err:
         print(f"hetform_sim: {err}", file=sys.stderr)
         rclpy.try_shutdown()
         return EXIT_BAD_PARAMETERS
-    except SHUTDOWN_ERRORS:
-        if rclpy.ok():
-            raise
-        print("interrupted", file=sys.stderr)  # while the node was being built
+    except ExternalShutdownException:
+        print("interrupted", file=sys.stderr)  # a SIGINT while the node was being built
         rclpy.try_shutdown()
         return EXIT_INTERRUPTED
     executor = make_executor()
