@@ -366,7 +366,7 @@ def test_main_destroys_the_id_probe_only_once_the_agent_node_exists(monkeypatch,
     """Else the probe, the context's last node, takes the DDS participant with it and the agent
     starts a second one."""
     import hetform_agent.node as agent_node
-    from rclpy._rclpy_pybind11 import InvalidHandle
+    from rclpy.exceptions import InvalidHandle
 
     probes, names_seen = [], []
 
