@@ -249,7 +249,11 @@ def test_static_peers_without_multicast(tmp_path, domain_id):
                "/sim/ground_truth", "/agent_2/cmd"], tmp_path / "run", domain_id)
     code, out = run.finish()
     assert code == 0, out
-    assert _counts(out) == {"/sim/ground_truth": 301, "/agent_2/cmd": 300}
+    counts = _counts(out)
+    assert set(counts) == {"/sim/ground_truth", "/agent_2/cmd"} and counts["/sim/ground_truth"] == 301
+    # One answer per step, none lost; a step re-sent to repair a loss is answered again (once 301 in CI).
+    recorded, stamps = command_stamps(tmp_path / "run" / "bag", 2)
+    assert stamps == [k * 10_000_000 for k in range(300)] and counts["/agent_2/cmd"] == recorded
 
 
 def test_deployment_by_hand_one_node_command_per_host(tmp_path, domain_id):
