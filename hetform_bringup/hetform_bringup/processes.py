@@ -40,7 +40,6 @@ class Child:
     process: subprocess.Popen | None = None
     niceness: int = 0
     expected_exit: bool = False  # set when the launcher stops it on purpose (a stop_agent fault)
-    stopped_at: float | None = None
     exit_reported: bool = False  # unexpected_exits() returned it already
     started_at: float = 0.0  # time.monotonic() of the start
     _log: object = field(default=None, repr=False)
@@ -107,7 +106,6 @@ class ProcessGroup:
         """SIGKILL a child on purpose (the scenario's stop_agent fault)."""
         child = self.children[name]
         child.expected_exit = True
-        child.stopped_at = time.monotonic()
         child.signal(signal.SIGKILL)
 
     def unexpected_exits(self) -> list[tuple[Child, int]]:

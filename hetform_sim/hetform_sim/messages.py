@@ -37,11 +37,6 @@ def stamp_of(t: float) -> Stamp:
     return ns_to_stamp(round(t * 1e9))
 
 
-def time_of(stamp: Time) -> Stamp:
-    """(sec, nanosec) of a message stamp."""
-    return stamp.sec, stamp.nanosec
-
-
 def set_stamp(stamp: Time, value: Stamp) -> None:
     """Write (sec, nanosec) into a message stamp in place."""
     stamp.sec, stamp.nanosec = value
