@@ -29,9 +29,9 @@ def ring_counts(n_followers: int) -> list[int]:
 
     :raises ValueError: for fewer followers than rings.
     """
-    rings = max(MIN_RINGS, round(math.sqrt(n_followers / 2.0)))
-    if n_followers < rings:
+    if n_followers < MIN_RINGS:
         raise ValueError(f"a generated formation needs at least {MIN_RINGS} followers, got {n_followers}")
+    rings = max(MIN_RINGS, round(math.sqrt(n_followers / 2.0)))
     total = rings * (rings + 1) / 2.0
     shares = [n_followers * r / total for r in range(1, rings + 1)]
     counts = [max(1, math.floor(s)) for s in shares]
@@ -57,8 +57,15 @@ def ring_formation(n_followers: int, *, spacing_m: float = 3.0, rate_rad_s: floa
     :param rate_rad_s: rotation rate of the pattern [rad/s].
     :param duration_s: the run's simulated duration [s].
     :param name: the scenario name (default ``rings_<N>``).
-    :raises ValueError: for fewer than 3 followers.
+    :raises ValueError: for fewer than 3 followers, a spacing or duration that is not a positive
+        number, or a rate that is not finite (the option's name in the message).
     """
+    if not (math.isfinite(spacing_m) and spacing_m > 0.0):
+        raise ValueError(f"the ring spacing must be a positive number of metres, got {spacing_m!r}")
+    if not (math.isfinite(duration_s) and duration_s > 0.0):
+        raise ValueError(f"the duration (--duration) must be a positive number of seconds, got {duration_s!r}")
+    if not math.isfinite(rate_rad_s):
+        raise ValueError(f"the rotation rate (--rate) must be a finite number of rad/s, got {rate_rad_s!r}")
     counts = ring_counts(n_followers)
     vertices: dict[int, dict[str, float]] = {}
     agents = []

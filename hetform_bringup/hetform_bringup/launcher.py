@@ -18,6 +18,7 @@ import argparse
 import signal
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from hetform_agent.common import EXIT_FAILED, EXIT_FELL_BEHIND, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK
 
@@ -28,6 +29,9 @@ from .launch_processes import run_processes
 from .launch_watch import GroundTruthWatch, Progress, Summary, checkpoint_times
 from .params import SIMULATOR_NODE, agent_node_name, write_parameter_files
 from .scenario import Scenario, ScenarioError, load, resolve
+
+if TYPE_CHECKING:
+    from .hosts import HostPlan
 
 
 def add_run_arguments(subparsers) -> argparse.ArgumentParser:
@@ -82,6 +86,16 @@ def run_run(args: argparse.Namespace) -> int:
     except LaunchError as err:
         print(f"error: {err}", file=sys.stderr)
         return EXIT_FAILED
+    host_plan = None
+    if args.hosts is not None:
+        from . import hosts
+        try:  # before the first line of the run: an impossible host count is a one-line error alone
+            host_plan = hosts.plan_hosts(
+                args.hosts, [f"agent_{i}" for i in plan.scenario.node_ids], discovery=args.discovery or "multicast",
+                host_a_nodes=["sim"] + (["recorder"] if plan.bag is not None else []) + [LAUNCHER_PARTICIPANT])
+        except hosts.HostError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return EXIT_FAILED
     for problem in plan.scenario.warnings:
         print(problem.render(str(plan.scenario_path)), file=sys.stderr)
     mode = "in-process" if args.in_process else "process per node"
@@ -94,8 +108,8 @@ def run_run(args: argparse.Namespace) -> int:
         print(line, flush=True)
 
     timings: list = []
-    if args.hosts is not None:
-        code = _run_on_hosts(plan, progress, args.hosts, args.discovery or "multicast", report, timings)
+    if host_plan is not None:
+        code = _run_on_hosts(plan, progress, host_plan, report, timings)
     else:
         runner = run_in_process if args.in_process else run_processes
         code = runner(plan, progress, report=report, timings=timings)
@@ -112,8 +126,7 @@ def run_run(args: argparse.Namespace) -> int:
     return code
 
 
-def _run_on_hosts(plan: RunPlan, progress: Progress, n_hosts: int, discovery: str, report,
-                  timings: list | None = None) -> int:
+def _run_on_hosts(plan: RunPlan, progress: Progress, host_plan: HostPlan, report, timings: list | None = None) -> int:
     """``run_processes`` over emulated hosts (:mod:`hetform_bringup.hosts`), the launcher's watch on host A."""
     from . import hosts
 
@@ -122,9 +135,6 @@ def _run_on_hosts(plan: RunPlan, progress: Progress, n_hosts: int, discovery: st
 
     previous = signal.signal(signal.SIGTERM, on_sigterm)
     try:
-        host_a = ["sim"] + (["recorder"] if plan.bag is not None else []) + [LAUNCHER_PARTICIPANT]
-        host_plan = hosts.plan_hosts(n_hosts, [f"agent_{i}" for i in plan.scenario.node_ids], discovery=discovery,
-                                     host_a_nodes=host_a)
         with hosts.emulated_network(host_plan):
             for line in host_plan.describe():
                 report(line)

@@ -277,7 +277,7 @@ def link_events(t: np.ndarray, link_up: dict[tuple[int, int], np.ndarray],
     return sorted(events, key=lambda e: (e.t, e.source, e.target))
 
 
-def time_in_modes(stamps_s: np.ndarray, modes: np.ndarray, dt: float, names: dict[int, str]) -> dict[str, float]:
+def time_in_modes(modes: np.ndarray, dt: float, names: dict[int, str]) -> dict[str, float]:
     """Seconds spent in each controller mode: one control period per reported step."""
     return {names.get(int(m), str(int(m))): float(np.count_nonzero(modes == m) * dt) for m in np.unique(modes)}
 
@@ -401,7 +401,7 @@ def make_report(run: RunData, checkpoints: Sequence[float] | None = None,
                         for e in link_events(t, run.link_up)],
         "faults": fault_timeline(run),
         "modes_s": {"source": "the agents' own /agent_<i>/status (self-reported)",
-                    "agents": {str(i): time_in_modes(s, m, run.dt, names) for i, (s, m) in run.modes.items()}},
+                    "agents": {str(i): time_in_modes(m, run.dt, names) for i, (_, m) in run.modes.items()}},
         "messages": {
             "per_topic": per_topic,
             "lost": sum(e.get("missing_steps", 0) for e in per_topic.values()
@@ -493,6 +493,8 @@ def run_report(args: argparse.Namespace) -> int:
     """``hetform report``: prints the report; 1 (one line on stderr) for a bad bag or option."""
     try:
         at = parse_times(args.at) if args.at else None
+        if not (math.isfinite(args.threshold) and args.threshold > 0.0):
+            raise ReportError(f"--threshold must be a positive number of metres, got {args.threshold:g}")
         report = make_report(load_run(args.bag), at, args.threshold)
     except (BagError, ReportError) as exc:
         print(f"hetform report: error: {exc}", file=sys.stderr)

@@ -42,3 +42,21 @@ def test_hetform_generate_writes_a_file(tmp_path, capsys):
     assert (scenario.name, len(scenario.agents), scenario.timing.duration_s) == ("rings_7", 7, 12.0)
     assert main(["generate", "1"]) == 1
     assert capsys.readouterr().err == "error: a generated formation needs at least 3 followers, got 1\n"
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["-5"], "a generated formation needs at least 3 followers, got -5"),
+    (["10", "--duration", "-5"], "the duration (--duration) must be a positive number of seconds, got -5.0"),
+    (["10", "--duration", "nan"], "the duration (--duration) must be a positive number of seconds, got nan"),
+    (["10", "--rate", "inf"], "the rotation rate (--rate) must be a finite number of rad/s, got inf"),
+])
+def test_an_impossible_argument_is_one_line_and_writes_nothing(tmp_path, capsys, argv, message):
+    out = tmp_path / "rings.yaml"
+    assert main(["generate", *argv, "--out", str(out)]) == 1
+    assert capsys.readouterr().err == f"error: {message}\n"
+    assert not out.exists()
+
+
+def test_a_bad_ring_spacing_is_refused():
+    with pytest.raises(ValueError, match="the ring spacing must be a positive number of metres, got 0.0"):
+        ring_formation(5, spacing_m=0.0)

@@ -218,7 +218,12 @@ def test_run_options_are_checked_with_one_line_errors(tmp_path, capfd):
     assert hetform(["run", "quickstart", "--discovery", "static", "--run-dir", str(tmp_path / "b")]) == 1
     assert capfd.readouterr().err == "error: --discovery applies to emulated hosts only; add --hosts N\n"
     assert hetform(["run", "quickstart", "--hosts", "4", "--run-dir", str(tmp_path / "c")]) == 1
-    assert capfd.readouterr().err.splitlines()[-1] == "error: --hosts must be 1..3 for 2 agent node(s), got 4"
+    printed = capfd.readouterr()
+    assert printed.err == "error: --hosts must be 1..3 for 2 agent node(s), got 4\n"
+    assert printed.out == ""  # refused before the run's first line
+    assert hetform(["run", "quickstart", "--hosts", "2", "--discovery", "zeroconf",
+                    "--run-dir", str(tmp_path / "d")]) == 1
+    assert capfd.readouterr() == ("", "error: --discovery must be one of multicast, static, got 'zeroconf'\n")
 
 
 @pytest.mark.slow

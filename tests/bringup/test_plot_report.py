@@ -158,7 +158,9 @@ def test_cli_handlers(bag, tmp_path, capsys):
     capsys.readouterr()
     for argv, message in ((["report", str(tmp_path / "nope")], "no such bag"),
                           (["plot", str(bag), "--at", "0,x"], "comma-separated"),
-                          (["report", str(bag), "--at", "99"], "outside the run")):
+                          (["report", str(bag), "--at", "99"], "outside the run"),
+                          (["report", str(bag), "--threshold", "-1"], "--threshold must be a positive number"),
+                          (["report", str(bag), "--threshold", "nan"], "--threshold must be a positive number")):
         args = _cli(argv)
         assert args.handler(args) == 1
         err = capsys.readouterr().err
