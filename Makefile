@@ -9,11 +9,12 @@ PIP    := $(PY) -m pip --disable-pip-version-check -q
 BUILD  := $(CURDIR)/build
 MSGS   := $(wildcard hetform_msgs/msg/*.msg) hetform_msgs/CMakeLists.txt hetform_msgs/package.xml
 PYPKGS := hetform_agent hetform_sim hetform_bringup
+PYSRCS := $(shell find $(PYPKGS) -name '*.py' -not -path '*/build/*')
 PYTEST_ARGS ?=
 
 .PHONY: setup test test-fast lint demo clean distclean tools
 
-setup: $(VENV)/.stamp-packages
+setup: $(VENV)/.stamp-bytecode
 
 tools:
 	@for t in cmake g++ make; do command -v $$t >/dev/null 2>&1 || missing="$$missing $$t"; done; \
@@ -48,6 +49,14 @@ $(VENV)/.stamp-packages: $(VENV)/.stamp-msgs $(foreach p,$(PYPKGS),$(p)/setup.py
 	@# link them into .venv/bin so they are on the venv's PATH as well.
 	@for p in $(PYPKGS); do for f in $(VENV)/lib/$$p/*; do ln -sf $$f $(VENV)/bin/; done; done
 	@test -x $(VENV)/bin/hetform || { echo "error: .venv/bin/hetform was not installed"; exit 1; }
+	@touch $@
+
+# An editable install compiles nothing, and with PYTHONDONTWRITEBYTECODE set (common in
+# containers) no import writes a .pyc either: every node process would compile all of
+# hetform again at its start (about 0.1-0.25 s of CPU each, 42 processes for 40 followers).
+# So setup compiles once, as pip does for a regular install; a changed file is compiled again.
+$(VENV)/.stamp-bytecode: $(VENV)/.stamp-packages $(PYSRCS)
+	@$(PY) -m compileall -q $(PYPKGS)
 	@touch $@
 
 test: setup lint
