@@ -53,7 +53,7 @@ $(VENV)/.stamp-packages: $(VENV)/.stamp-msgs $(foreach p,$(PYPKGS),$(p)/setup.py
 
 # An editable install compiles nothing, and with PYTHONDONTWRITEBYTECODE set (common in
 # containers) no import writes a .pyc either: every node process would compile all of
-# hetform again at its start (about 0.1-0.25 s of CPU each, 42 processes for 40 followers).
+# hetform again at its start (about 0.1 s of CPU each, 42 processes for 40 followers).
 # So setup compiles once, as pip does for a regular install; a changed file is compiled again.
 $(VENV)/.stamp-bytecode: $(VENV)/.stamp-packages $(PYSRCS)
 	@$(PY) -m compileall -q $(PYPKGS)

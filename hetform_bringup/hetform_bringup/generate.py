@@ -58,7 +58,7 @@ def ring_formation(n_followers: int, *, spacing_m: float = 3.0, rate_rad_s: floa
     :param duration_s: the run's simulated duration [s].
     :param name: the scenario name (default ``rings_<N>``).
     :raises ValueError: for fewer than 3 followers, a spacing or duration that is not a positive
-        number, or a rate that is not finite (the option's name in the message).
+        number, or a rate that is not finite (naming the CLI option where there is one).
     """
     if not (math.isfinite(spacing_m) and spacing_m > 0.0):
         raise ValueError(f"the ring spacing must be a positive number of metres, got {spacing_m!r}")
