@@ -186,13 +186,18 @@ def run_node(args: argparse.Namespace) -> int:
         return EXIT_FAILED
     if args.kind == "recorder":
         return _recorder_node(args, path, scenario)
-    params_file = args.params_file
-    if params_file is None:
-        folder = Path(tempfile.mkdtemp(prefix="hetform-params-"))
-        files = write_parameter_files(scenario, folder)
-        params_file = files[agent_node_name(args.id) if args.kind == "agent" else SIMULATOR_NODE]
+    if args.params_file is not None:
+        return _node_main(args.kind, args.params_file)
+    # The generated file is the node's alone: it goes with the node (it leaked into /tmp).
+    with tempfile.TemporaryDirectory(prefix="hetform-params-") as folder:
+        files = write_parameter_files(scenario, Path(folder))
+        return _node_main(args.kind, files[agent_node_name(args.id) if args.kind == "agent" else SIMULATOR_NODE])
+
+
+def _node_main(kind: str, params_file: Path) -> int:
+    """Run the agent's or the simulator's own main on a ros__parameters file."""
     ros_args = ["--ros-args", "--params-file", str(params_file)]
-    if args.kind == "agent":
+    if kind == "agent":
         from hetform_agent.node import main as agent_main
         return agent_main(["hetform_agent", *ros_args])
     from hetform_sim.node import main as sim_main

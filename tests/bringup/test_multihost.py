@@ -258,7 +258,8 @@ def test_static_peers_without_multicast(tmp_path, domain_id):
 
 def test_deployment_by_hand_one_node_command_per_host(tmp_path, domain_id):
     """docs/deployment.md's commands, one `hetform node` per host, no launcher: the recorder on
-    host A gets the same ground truth as an in-process run of the same scenario."""
+    host A gets the same ground truth as an in-process run of the same scenario, and the nodes'
+    generated parameter files go with them."""
     scenario = tmp_path / "short.yaml"
     scenario.write_text(re.sub(r"duration_s: [\d.]+", "duration_s: 3.0", resolve("quickstart").read_text()))
     code = subprocess.run([sys.executable, "-m", "hetform_bringup.cli", "run", str(scenario), "--in-process",
@@ -267,7 +268,8 @@ def test_deployment_by_hand_one_node_command_per_host(tmp_path, domain_id):
     assert code.returncode == 0, code.stdout + code.stderr
     node = [sys.executable, "-m", "hetform_bringup.cli", "node"]
     plan = hosts.plan_hosts(3, ["agent_1", "agent_2"])
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
+    (tmp_path / "tmp").mkdir()
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), TMPDIR=str(tmp_path / "tmp"))
     with hosts.emulated_network(plan):
         procs = {name: subprocess.Popen(plan.wrap(name, node + argv), env=env, stdout=subprocess.PIPE,
                                         stderr=subprocess.STDOUT, text=True)
@@ -288,6 +290,7 @@ def test_deployment_by_hand_one_node_command_per_host(tmp_path, domain_id):
                     proc.kill()
     recorded = _bag_bytes(tmp_path / "bag")["/sim/ground_truth"]
     assert recorded == _bag_bytes(tmp_path / "ref" / "bag")["/sim/ground_truth"] and len(recorded) == 301
+    assert not list((tmp_path / "tmp").iterdir())
 
 
 def test_ctrl_c_and_a_failed_run_remove_every_namespace(tmp_path, domain_id):
