@@ -29,6 +29,7 @@ import subprocess
 import tempfile
 import threading
 import time
+from typing import NamedTuple
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -132,6 +133,43 @@ def _cpu_per_step_ms(samples: list[tuple[float, float]], started: float, wall_s:
     return float(np.interp(started + wall_s, wall, cpu) - np.interp(started, wall, cpu)) / steps * 1e3
 
 
+class ScaleRow(NamedTuple):
+    """One formation size's figures, as plotted."""
+
+    n: int
+    rtf_in_process: float
+    rtf_process_per_node: float
+    rtf_realtime: float
+    overruns_pct: float
+    kept_up: bool
+
+
+def plot_rows(rows: list[ScaleRow], path: Path) -> None:
+    """RTF against N, and beside it the realtime overruns that decide whether real time was kept
+    (an achieved RTF of 1 alone says only that the simulator held the wall clock)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (rtf, overruns) = plt.subplots(1, 2, figsize=(10, 4))
+    ns = [r.n for r in rows]
+    rtf.plot(ns, [r.rtf_in_process for r in rows], marker="o", label="lockstep, in-process")
+    rtf.plot(ns, [r.rtf_process_per_node for r in rows], marker="o", label="lockstep, process per node")
+    rtf.plot(ns, [r.rtf_realtime for r in rows], marker="o", label="realtime achieved, process per node")
+    rtf.axhline(1.0, color="grey", linestyle=":", linewidth=1)
+    rtf.set(xlabel="followers N", ylabel="real-time factor", title="RTF vs formation size (100 Hz)")
+    rtf.legend()
+    overruns.plot(ns, [max(r.overruns_pct, 0.01) for r in rows], color="tab:green", marker="o")
+    for r in rows:
+        overruns.annotate("kept" if r.kept_up else "not kept", (r.n, max(r.overruns_pct, 0.01)),
+                          textcoords="offset points", xytext=(4, -12), fontsize=8)
+    overruns.axhline(0.5, color="tab:red", linestyle=":", linewidth=1, label="0.5 %: realtime kept below")
+    overruns.set(xlabel="followers N", ylabel="realtime overruns [% of steps; 0 drawn at 0.01]", yscale="log",
+                 title="realtime, process per node")
+    overruns.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--full", action="store_true", help="N = 5, 10, 20, 40 for 20 s (default: 5, 10 for 5 s)")
@@ -157,7 +195,7 @@ def main() -> None:
             inproc = hetform_run(path, duration, args.domain, in_process=True, realtime=False)
             procs = hetform_run(path, duration, args.domain + 1, in_process=False, realtime=False)
             real = hetform_run(path, duration, args.domain + 2, in_process=False, realtime=True)
-            rows.append((n, inproc.rtf, procs.rtf, real.rtf))
+            rows.append(ScaleRow(n, inproc.rtf, procs.rtf, real.rtf, real.overruns_pct, real.kept_up))
             if real.kept_up:
                 held.append(n)
             print(f"| {n} | {inproc.rtf:.2f}x | {procs.rtf:.2f}x | {real.rtf:.3f}x | {real.overruns_pct:.1f} % "
@@ -169,19 +207,7 @@ def main() -> None:
     print("largest N that kept real time (achieved RTF >= 0.99, overruns < 0.5 %): "
           + (str(max(held)) if held else f"none of {sizes}"))
     if args.plot is not None:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        fig, ax = plt.subplots(figsize=(6, 4))
-        ns = [r[0] for r in rows]
-        for column, label in ((1, "lockstep, in-process"), (2, "lockstep, process per node"),
-                              (3, "realtime achieved, process per node")):
-            ax.plot(ns, [r[column] for r in rows], marker="o", label=label)
-        ax.axhline(1.0, color="grey", linestyle=":", linewidth=1)
-        ax.set(xlabel="followers N", ylabel="real-time factor", title="hetform: RTF vs formation size (100 Hz)")
-        ax.legend()
-        fig.tight_layout()
-        fig.savefig(args.plot, dpi=100)
+        plot_rows(rows, args.plot)
         print(f"plot: {args.plot}")
 
 
