@@ -9,6 +9,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from array import array
 from dataclasses import dataclass, field
 from typing import Callable, Collection, Iterable, Sequence
 
@@ -95,8 +96,10 @@ class GroundTruthWatch:
         self._lock = threading.Lock()
         self._events: list[AgentEventRecord] = []
         self._modes: dict[int, tuple[list[float], list[int]]] = {}
-        self._t: list[float] = []
-        self._rms: list[float] = []
+        # The summary needs every step's RMS: as doubles, 16 bytes a step instead of 64 in lists
+        # of floats (a day at 100 Hz: 138 MB instead of 553).
+        self._t = array("d")
+        self._rms = array("d")
         self.first_wall: float | None = None
         self.last_wall: float | None = None
         self.timing = None

@@ -5,7 +5,8 @@
 :class:`CommandLedger`: per agent, whether the command stamped t_k reached the simulator
 before step k was integrated (on time), after it (late) or never (missing), and the latency
 from publishing the sample of step k to receiving that command. Both modes keep the ledger;
-in lockstep every live agent is on time by construction.
+in lockstep every live agent is on time by construction. The latencies go into a
+:class:`LatencyHistogram` per agent, whose size does not grow with the run.
 :class:`RunTiming`: the figures of a finished run, as the summary, the report and
 ``/sim/run_stats`` carry them. Wall times are passed in as integer nanoseconds of one
 monotonic clock, so everything here is deterministic to test and needs no clock sync.
@@ -60,6 +61,69 @@ class Deadlines:
         return lag
 
 
+class LatencyHistogram:
+    """Latencies [ns] as counts per bucket: exact below 1024 ns, at most 1/512 of the value wide above.
+
+    A run keeps one per agent for as long as it runs, so its size must not grow with the run: a
+    list of every latency grew the simulator by about 36 bytes per agent and step, 140 MB per
+    hour of Example 1 in real time. An agent's latencies fill at most 512 buckets per doubling
+    of the latency, a few thousand in all. Each bucket keeps its count and its sum, so a latency
+    counts at the mean of its bucket (within 0.2 % of it; exact when a bucket holds one value),
+    and the maximum is kept exactly.
+    """
+
+    def __init__(self) -> None:
+        self.buckets: dict[int, list[int]] = {}
+        """Bucket key -> [count, sum of its latencies in ns]."""
+        self.count = 0
+        self.max_ns = 0
+
+    def add(self, latency_ns: int) -> None:
+        """Count one latency (a negative one, a clock step, counts as 0)."""
+        value = latency_ns if latency_ns > 0 else 0
+        key = _bucket(value)
+        bucket = self.buckets.get(key)
+        if bucket is None:
+            self.buckets[key] = [1, value]
+        else:
+            bucket[0] += 1
+            bucket[1] += value
+        self.count += 1
+        if value > self.max_ns:
+            self.max_ns = value
+
+    def percentiles(self) -> tuple[float, float, float]:
+        """(p50, p99, max) in seconds, interpolated as :func:`latency_percentiles` does; NaNs when empty."""
+        if not self.count:
+            return (float("nan"),) * 3
+        keys = sorted(self.buckets)
+        ends = np.cumsum([self.buckets[k][0] for k in keys])  # samples up to and including each bucket
+
+        def at_rank(rank: int) -> float:
+            count, total = self.buckets[keys[int(np.searchsorted(ends, rank, side="right"))]]
+            return total / count
+
+        def percentile(q: float) -> float:
+            position = q * (self.count - 1)
+            low = math.floor(position)
+            high = min(low + 1, self.count - 1)
+            return (at_rank(low) + (position - low) * (at_rank(high) - at_rank(low))) * 1e-9
+
+        return percentile(0.5), percentile(0.99), self.max_ns * 1e-9
+
+
+_SIGNIFICANT_BITS = 10
+"""Bits of a latency its bucket keeps: 2**(10 - 1) = 512 buckets per doubling, each 0.2 % wide."""
+
+
+def _bucket(value_ns: int) -> int:
+    """The bucket key of a latency: monotonic in it, the value itself below 2**_SIGNIFICANT_BITS."""
+    shift = value_ns.bit_length() - _SIGNIFICANT_BITS
+    if shift <= 0:
+        return value_ns
+    return (shift << (_SIGNIFICANT_BITS - 1)) + (value_ns >> shift)
+
+
 class CommandLedger:
     """Per agent: commands on time, late or missing, and their latency.
 
@@ -70,7 +134,7 @@ class CommandLedger:
         self.agent_ids = tuple(sorted(agent_ids))
         self.on_time = dict.fromkeys(self.agent_ids, 0)
         self.late = dict.fromkeys(self.agent_ids, 0)
-        self.latencies_ns: dict[int, list[int]] = {i: [] for i in self.agent_ids}
+        self.latencies = {i: LatencyHistogram() for i in self.agent_ids}
         self.closed = 0
         """Steps integrated so far."""
         self._newest: dict[int, int] = {}
@@ -94,7 +158,7 @@ class CommandLedger:
         self._newest[agent_id] = step
         slot = step % _HISTORY
         if self._published[slot] == step:
-            self.latencies_ns[agent_id].append(now_ns - self._published_at[slot])
+            self.latencies[agent_id].add(now_ns - self._published_at[slot])
         if step >= self.closed:
             self._answered.add(agent_id)
         else:
@@ -221,7 +285,7 @@ def run_timing(mode: str, period_s: float, wall_ns: int, ledger: CommandLedger,
     steps = ledger.closed
     wall_s = wall_ns * 1e-9
     agents = tuple(AgentTiming(i, ledger.on_time[i], ledger.late[i], ledger.missing(i),
-                               *latency_percentiles(ledger.latencies_ns[i])) for i in ledger.agent_ids)
+                               *ledger.latencies[i].percentiles()) for i in ledger.agent_ids)
     return RunTiming(mode, steps, period_s, wall_s, steps * period_s / wall_s if wall_s > 0 else float("nan"),
                      deadlines.overruns if deadlines else 0,
                      deadlines.tolerance_ns * 1e-9 if deadlines else 0.0,

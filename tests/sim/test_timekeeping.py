@@ -3,12 +3,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from hetform_msgs.msg import RunStats
 from hetform_sim.messages import run_stats_message, run_timing_of
-from hetform_sim.timekeeping import (AgentTiming, CommandLedger, Deadlines, RunTiming, latency_percentiles,
-                                     run_timing)
+from hetform_sim.timekeeping import (AgentTiming, CommandLedger, Deadlines, LatencyHistogram, RunTiming, _bucket,
+                                     latency_percentiles, run_timing)
 
 MS = 1_000_000
 
@@ -37,7 +38,40 @@ def test_ledger_on_time_late_missing_and_latency():
     ledger.close()
     assert ledger.on_time == {1: 1, 2: 1} and ledger.late == {1: 0, 2: 1}
     assert [ledger.missing(1), ledger.missing(2)] == [2, 1]
-    assert ledger.latencies_ns == {1: [3 * MS], 2: [12 * MS, 1 * MS]}
+    assert ledger.latencies[1].percentiles() == pytest.approx((3e-3, 3e-3, 3e-3))
+    # 1 and 12 ms: p50 halfway, p99 at 0.99 of the way (as latency_percentiles interpolates)
+    assert ledger.latencies[2].percentiles() == pytest.approx((6.5e-3, 11.89e-3, 12e-3))
+
+
+def test_latency_histogram_is_exact_below_1024_ns_and_within_0_2_percent_above():
+    exact = LatencyHistogram()
+    for value in range(1024):
+        exact.add(value)
+    assert len(exact.buckets) == 1024
+    assert exact.percentiles() == pytest.approx(latency_percentiles(range(1024)), rel=1e-12)
+    values = [1_000_000 + 997 * k for k in range(100_000)]
+    assert all(a <= b for a, b in zip(map(_bucket, values), map(_bucket, values[1:]))), "monotonic"
+    assert all(_bucket(v) != _bucket(v + v // 512 + 1) for v in values), "no bucket is 0.2 % of its values wide"
+
+
+def test_latency_histogram_stays_small_however_long_the_run():
+    """Latencies over seven doublings (1 to 128 ms) fill at most the 512 buckets of each of the
+    eight octaves they touch, however many there are."""
+    histogram = LatencyHistogram()
+    latencies = np.exp(np.random.default_rng(0).uniform(np.log(1e6), np.log(128e6), 200_000)).astype(np.int64)
+    for value in latencies.tolist():
+        histogram.add(value)
+    assert histogram.count == 200_000 and len(histogram.buckets) <= 8 * 512
+    p50, p99, top = histogram.percentiles()
+    e50, e99, etop = latency_percentiles(latencies)
+    assert p50 == pytest.approx(e50, rel=2e-3) and p99 == pytest.approx(e99, rel=2e-3) and top == etop
+
+
+def test_latency_histogram_without_samples_and_with_a_negative_one():
+    assert LatencyHistogram().percentiles() == pytest.approx((math.nan,) * 3, nan_ok=True)
+    histogram = LatencyHistogram()
+    histogram.add(-5)  # a clock step between two readings counts as no latency
+    assert histogram.percentiles() == (0.0, 0.0, 0.0)
 
 
 def test_latency_percentiles():
