@@ -113,7 +113,7 @@ class LatencyHistogram:
 
 
 _SIGNIFICANT_BITS = 10
-"""Bits of a latency its bucket keeps: 2**(10 - 1) = 512 buckets per doubling, each 0.2 % wide."""
+"""Bits of a latency its bucket keeps: 2**(10 - 1) = 512 buckets per doubling, each at most 0.2 % wide."""
 
 
 def _bucket(value_ns: int) -> int:
