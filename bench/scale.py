@@ -29,9 +29,9 @@ import subprocess
 import tempfile
 import threading
 import time
-from typing import NamedTuple
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -158,10 +158,11 @@ def plot_rows(rows: list[ScaleRow], path: Path) -> None:
     rtf.axhline(1.0, color="grey", linestyle=":", linewidth=1)
     rtf.set(xlabel="followers N", ylabel="real-time factor", title="RTF vs formation size (100 Hz)")
     rtf.legend()
-    overruns.plot(ns, [max(r.overruns_pct, 0.01) for r in rows], color="tab:green", marker="o")
-    for r in rows:
-        overruns.annotate("kept" if r.kept_up else "not kept", (r.n, max(r.overruns_pct, 0.01)),
-                          textcoords="offset points", xytext=(4, -12), fontsize=8)
+    shown = [max(r.overruns_pct, 0.01) for r in rows]  # a log axis has no 0
+    overruns.plot(ns, shown, color="tab:green", marker="o")
+    for r, y in zip(rows, shown):
+        overruns.annotate("kept" if r.kept_up else "not kept", (r.n, y), textcoords="offset points",
+                          xytext=(4, -12), fontsize=8)
     overruns.axhline(0.5, color="tab:red", linestyle=":", linewidth=1, label="0.5 %: realtime kept below")
     overruns.set(xlabel="followers N", ylabel="realtime overruns [% of steps; 0 drawn at 0.01]", yscale="log",
                  title="realtime, process per node")
