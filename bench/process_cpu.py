@@ -99,7 +99,7 @@ def kind_of(command: str) -> str:
         return "agents"
     if "hetform_sim.node" in command:
         return "simulator"
-    if " node recorder " in command:
+    if "hetform_bringup.recorder" in command:
         return "recorder"
     return "launcher" if " run " in command else "other"
 

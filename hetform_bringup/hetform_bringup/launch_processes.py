@@ -22,7 +22,8 @@ from .params import SIMULATOR_NODE, agent_node_name
 
 
 RECORDER_NICENESS = 10
-"""The recorder process's nice value, in both modes (docs/realtime.md#recording)."""
+"""How much the recorder lowers its priority once the run is under way, in both modes
+(docs/realtime.md#recording)."""
 
 
 KILLED_SIMULATOR_GRACE_S = 2.0
@@ -33,6 +34,12 @@ have nothing to save, and one that waits on the dead simulator's locks gets SIGT
 FIRST_NODES_WAIT_S = 20.0
 """Longest the launcher waits for the simulator and the recorder to join the graph before it starts
 the agents [s] (then it starts them anyway; the simulator's start gate names what is missing)."""
+
+STAGED_START_PARTICIPANTS = 24
+"""A run with more DDS participants than this (agents + simulator + recorder + launcher) starts its
+agents only once the simulator and the recorder are in the graph; a smaller one starts every node
+at once. Localhost discovery reaches the first 32 participant ports only, and the other 8 are left
+to what else runs on the domain (docs/deployment.md#many-processes)."""
 
 
 def _await_in_graph(node, slices, names: list[str]) -> None:
@@ -76,8 +83,8 @@ def node_argv(kind: str, plan: RunPlan, agent_id: int | None = None) -> list[str
     The agents and the simulator start as their packages' own entry points on their checked
     parameter files (``python -m hetform_agent.node --ros-args -p id:=<i> --params-file F``):
     ``hetform node`` would import the whole command line and load the scenario again, a third
-    of an agent's start-up CPU (docs/realtime.md#start-up). The recorder is ``hetform node
-    recorder`` with its bag and topics.
+    of an agent's start-up CPU (docs/realtime.md#start-up). The recorder is its module's own
+    entry point too, with its bag, topics and attachments.
     """
     if kind == "agent":
         return [sys.executable, "-m", "hetform_agent.node", "--ros-args", "-p", f"id:={agent_id}",
@@ -85,11 +92,13 @@ def node_argv(kind: str, plan: RunPlan, agent_id: int | None = None) -> list[str
     if kind == "sim":
         return [sys.executable, "-m", "hetform_sim.node", "--ros-args",
                 "--params-file", str(plan.param_files[SIMULATOR_NODE])]
-    argv = [sys.executable, "-m", "hetform_bringup.cli", "node", kind, "--scenario", str(plan.scenario_path)]
-    if kind == "recorder":
-        argv += ["--bag", str(plan.bag), "--run-dir", str(plan.run_dir)]
-        for topic, type_name in plan.topics:
-            argv += ["--topic", f"{topic}:{type_name}"]
+    if kind != "recorder":
+        raise ValueError(f"no node kind '{kind}'")
+    argv = [sys.executable, "-m", "hetform_bringup.recorder", str(plan.bag), "--scenario", str(plan.scenario_path)]
+    for path in sorted(plan.param_files.values()):
+        argv += ["--params", str(path)]
+    for topic, type_name in plan.topics:
+        argv += ["--topic", f"{topic}:{type_name}"]
     return argv
 
 
@@ -165,11 +174,13 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     code = EXIT_OK
     try:
         if plan.bag is not None:
-            # The recorder buffers and the control loop cannot: it takes the cores the loop leaves idle.
-            group.start("recorder", argv_of("recorder", node_argv("recorder", plan)), logs / "recorder.log",
-                        niceness=RECORDER_NICENESS)
+            # The recorder buffers and the control loop cannot: once the run is under way it yields
+            # the cores to the nodes, and takes what the loop leaves idle.
+            group.start("recorder", argv_of("recorder", [*node_argv("recorder", plan), "--niceness",
+                                                         str(RECORDER_NICENESS)]), logs / "recorder.log")
         sim = group.start("sim", argv_of("sim", node_argv("sim", plan)), logs / "sim.log")
-        _await_in_graph(node, slices, [SIMULATOR_NODE] + ([RECORDER_NODE] if plan.bag is not None else []))
+        if len(scenario.node_ids) + 3 > STAGED_START_PARTICIPANTS:
+            _await_in_graph(node, slices, [SIMULATOR_NODE] + ([RECORDER_NODE] if plan.bag is not None else []))
         for agent in scenario.node_ids:
             group.start(f"agent_{agent}", argv_of(f"agent_{agent}", node_argv("agent", plan, agent)),
                         logs / f"agent_{agent}.log")

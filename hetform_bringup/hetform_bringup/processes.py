@@ -30,6 +30,20 @@ def _die_with_parent() -> None:
     libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
 
 
+def lower_priority(increment: int) -> None:
+    """Add ``increment`` to the nice value of every thread of this process (at most 19).
+
+    Linux keeps the nice value per thread: ``os.nice`` changes the calling thread's only, and a
+    ROS process that yields once it is up has its DDS threads already running.
+    """
+    for task in os.listdir("/proc/self/task"):
+        thread = int(task)
+        try:
+            os.setpriority(os.PRIO_PROCESS, thread, min(19, os.getpriority(os.PRIO_PROCESS, thread) + increment))
+        except ProcessLookupError:  # the thread ended since the listing
+            continue
+
+
 @dataclass
 class Child:
     """One node process of a run."""
@@ -38,7 +52,6 @@ class Child:
     argv: list[str]
     log_path: Path
     process: subprocess.Popen | None = None
-    niceness: int = 0
     expected_exit: bool = False  # set when the launcher stops it on purpose (a stop_agent fault)
     exit_reported: bool = False  # unexpected_exits() returned it already
     started_at: float = 0.0  # time.monotonic() of the start
@@ -48,15 +61,8 @@ class Child:
         """Start the process, its stdout and stderr going to ``log_path`` (after what it holds if ``append``)."""
         self._log = open(self.log_path, "ab" if append else "wb")  # noqa: SIM115 - closed in close_log()
         self.started_at = time.monotonic()
-        niceness = self.niceness
-
-        def prepare() -> None:
-            _die_with_parent()
-            if niceness:
-                os.nice(niceness)
-
         self.process = subprocess.Popen(self.argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
-                                        stdin=subprocess.DEVNULL, preexec_fn=prepare)
+                                        stdin=subprocess.DEVNULL, preexec_fn=_die_with_parent)
 
     @property
     def pid(self) -> int:
@@ -95,9 +101,9 @@ class ProcessGroup:
         self.env = env
         self.children: dict[str, Child] = {}
 
-    def start(self, name: str, argv: Sequence[str], log_path: Path, niceness: int = 0) -> Child:
-        """Start a named child (``niceness`` > 0: at a lower scheduling priority)."""
-        child = Child(name, list(argv), log_path, niceness=niceness)
+    def start(self, name: str, argv: Sequence[str], log_path: Path) -> Child:
+        """Start a named child."""
+        child = Child(name, list(argv), log_path)
         child.start(self.env)
         self.children[name] = child
         return child
@@ -189,7 +195,7 @@ class ProcessGroup:
             old.signal(signal.SIGKILL)
             self._wait(old, wait_s)
         old.close_log()
-        child = Child(name, old.argv, old.log_path, niceness=old.niceness)
+        child = Child(name, old.argv, old.log_path)
         child.start(self.env, append=True)
         self.children[name] = child
         return child

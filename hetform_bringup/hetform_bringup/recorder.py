@@ -64,6 +64,7 @@ from hetform_agent.topics import (AGENT_EVENTS_TOPIC, CLOCK_TOPIC, GNSS_TOPIC, G
                                   RUN_STATS_TOPIC, mode_topic, relative_pose_topic, status_topic)
 from hetform_bringup.bag import DEFAULT_CHUNK_SIZE, BagError, BagWriter, QosSpec, header_stamp_ns
 from hetform_bringup.interfaces import InterfaceError, message_class, normalise_type
+from hetform_bringup.processes import lower_priority
 
 NODE_NAME = "recorder"
 NODE_NAMESPACE = "/hetform"
@@ -462,6 +463,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--chunk-size", type=int, default=DEFAULT_CHUNK_SIZE, metavar="BYTES",
                         help="uncompressed bytes per MCAP chunk: what a SIGKILL can lose at most")
     parser.add_argument("--overwrite", action="store_true", help="replace an existing bag folder")
+    parser.add_argument("--niceness", type=int, default=0, metavar="N",
+                        help="once the first message is recorded, lower this process's priority by N")
     return parser
 
 
@@ -475,6 +478,8 @@ def recorder_main(argv: Sequence[str] | None = None) -> int:
         signal.signal(signum, lambda *_: stop.set())
     args = build_parser().parse_args(argv)
     try:
+        if not 0 <= args.niceness <= 19:
+            raise RecorderError(f"--niceness must be 0..19 (a lower priority), got {args.niceness}")
         topics = _topics_from_args(args)
         attachments = _read_attachments(args)
     except RecorderError as exc:
@@ -491,11 +496,18 @@ def recorder_main(argv: Sequence[str] | None = None) -> int:
             return 1
         executor = SingleThreadedExecutor()
         executor.add_node(node)
+        # At full priority until the run is under way: the simulator waits for the recorder before
+        # its first step, and a niced recorder starved by the nodes starting beside it was the
+        # last participant in (docs/realtime.md#recording).
+        yield_by = args.niceness
         while not stop.is_set():
             if node.take_pending(TAKE_WAIT_S) is None:
                 executor.spin_once(timeout_sec=TAKE_WAIT_S)
             else:
                 executor.spin_once(timeout_sec=0.0)  # the timers; the topics were just drained
+            if yield_by and node.received:
+                lower_priority(yield_by)
+                yield_by = 0
         drain(executor, node)
         node.finish()
         print(format_summary(node.bag_path, node.summary()), flush=True)

@@ -44,6 +44,16 @@ def niceness(pid: int) -> int | None:
     return None if fields is None else int(fields[16])
 
 
+def thread_niceness(pid: int) -> set[int]:
+    """The nice values of every thread of a process (Linux keeps one per thread), empty once it is gone."""
+    try:
+        tasks = os.listdir(f"/proc/{pid}/task")
+    except OSError:
+        return set()
+    fields = (stat_fields(f"/proc/{pid}/task/{task}/stat") for task in tasks)
+    return {int(f[16]) for f in fields if f is not None}
+
+
 def command_stamps(bag: Path, agent_id: int) -> tuple[int, list[int]]:
     """(messages recorded on /agent_<id>/cmd, the distinct stamps they answer, in order) [ns].
 

@@ -142,13 +142,15 @@ def test_plan_refuses_a_used_run_folder_and_a_bad_domain(tmp_path):
 def test_node_argv_per_kind(tmp_path):
     plan = plan_run(str(_scenario_file(tmp_path)), run_dir=tmp_path / "run", domain_id=0,
                     topics=["/sim/ground_truth"])
-    base = [sys.executable, "-m", "hetform_bringup.cli", "node"]
-    scenario = ["--scenario", str(plan.scenario_path)]
     assert node_argv("agent", plan, 2) == [sys.executable, "-m", "hetform_agent.node", "--ros-args", "-p", "id:=2",
                                            "--params-file", str(plan.param_files[agent_node_name(2)])]
     assert node_argv("sim", plan) == [sys.executable, "-m", "hetform_sim.node", "--ros-args",
                                       "--params-file", str(plan.param_files[SIMULATOR_NODE])]
-    assert node_argv("recorder", plan) == base + ["recorder"] + scenario + [
-        "--bag", str(plan.bag), "--run-dir", str(plan.run_dir),
-        "--topic", "/sim/ground_truth:hetform_msgs/msg/GroundTruth"]
+    params = [item for path in sorted(plan.param_files.values()) for item in ("--params", str(path))]
+    assert len(params) == 2 * len(plan.param_files) > 0
+    assert node_argv("recorder", plan) == [sys.executable, "-m", "hetform_bringup.recorder", str(plan.bag),
+                                           "--scenario", str(plan.scenario_path), *params,
+                                           "--topic", "/sim/ground_truth:hetform_msgs/msg/GroundTruth"]
+    with pytest.raises(ValueError, match="no node kind 'launcher'"):
+        node_argv("launcher", plan)
 

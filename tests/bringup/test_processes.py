@@ -1,4 +1,4 @@
-"""The launcher's child processes: log capture, niceness, ordered stop."""
+"""The launcher's child processes: log capture, ordered stop; a process lowering its own priority."""
 from __future__ import annotations
 
 import os
@@ -14,8 +14,8 @@ from hetform_bringup.processes import ProcessGroup, descendants, split_stat, sta
 pytestmark = pytest.mark.slow  # starts processes
 
 
-def _run(group: ProcessGroup, name: str, code: str, tmp_path, niceness: int = 0) -> str:
-    child = group.start(name, [sys.executable, "-c", code], tmp_path / f"{name}.log", niceness=niceness)
+def _run(group: ProcessGroup, name: str, code: str, tmp_path) -> str:
+    child = group.start(name, [sys.executable, "-c", code], tmp_path / f"{name}.log")
     child.process.wait(timeout=30)
     child.close_log()
     return (tmp_path / f"{name}.log").read_text().strip()
@@ -30,10 +30,28 @@ def _started(group: ProcessGroup, name: str, code: str, tmp_path):
     return child
 
 
-def test_a_child_gets_the_niceness_it_is_started_with(tmp_path):
-    group = ProcessGroup({})
-    base = int(_run(group, "base", "import os; print(os.nice(0))", tmp_path))
-    assert int(_run(group, "niced", "import os; print(os.nice(0))", tmp_path, niceness=10)) == min(19, base + 10)
+_THREAD_NICENESS = """\
+import os, threading
+from hetform_bringup.processes import lower_priority, stat_fields
+def nice_values():
+    return sorted(int(stat_fields(f"/proc/self/task/{t}/stat")[16]) for t in os.listdir("/proc/self/task"))
+started, done = threading.Event(), threading.Event()
+threading.Thread(target=lambda: (started.set(), done.wait())).start()
+started.wait()
+print(nice_values())
+os.nice(3)
+print(nice_values())
+lower_priority(4)
+print(nice_values())
+done.set()
+"""
+
+
+def test_lower_priority_lowers_every_thread_where_os_nice_lowers_only_its_caller(tmp_path):
+    out = _run(ProcessGroup(dict(os.environ)), "threads", _THREAD_NICENESS, tmp_path).splitlines()
+    base = os.nice(0)
+    assert out == [str([base, base]), str(sorted([base, min(19, base + 3)])),
+                   str(sorted([min(19, base + 4), min(19, base + 7)]))], out
 
 
 def test_stop_all_stops_a_running_child_with_sigint(tmp_path):
@@ -101,7 +119,7 @@ def test_dump_silent_aborts_only_a_silent_child_with_its_stack_in_the_log(tmp_pa
 def test_restart_aborts_the_child_with_its_stacks_and_starts_it_again_on_the_same_log(tmp_path):
     group = ProcessGroup({"PYTHONFAULTHANDLER": "1", "PATH": os.environ["PATH"]})
     script = ("import sys, time\nprint('up', flush=True)\ndef deaf():\n    time.sleep(60)\ndeaf()\n")
-    first = group.start("agent_1", [sys.executable, "-c", script], tmp_path / "agent_1.log", niceness=1)
+    first = group.start("agent_1", [sys.executable, "-c", script], tmp_path / "agent_1.log")
     log = tmp_path / "agent_1.log"
     try:
         deadline = time.monotonic() + 30.0
@@ -110,7 +128,7 @@ def test_restart_aborts_the_child_with_its_stacks_and_starts_it_again_on_the_sam
         time.sleep(0.3)  # in its sleep by now
         second = group.restart("agent_1")
         assert first.poll() == -signal.SIGABRT and second.poll() is None and group.children["agent_1"] is second
-        assert second.argv == first.argv and second.niceness == 1 and second.pid != first.pid
+        assert second.argv == first.argv and second.pid != first.pid
         while log.read_text().count("up") < 2 and time.monotonic() < deadline:
             time.sleep(0.05)
         text = log.read_text()

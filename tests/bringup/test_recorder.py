@@ -279,7 +279,8 @@ def test_bad_input_is_one_line_and_exit_1(tmp_path, domain_id):
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
     for extra, message in (([str(tmp_path / "new"), "--topic", "no_slash"], "not an absolute topic name"),
                            ([str(tmp_path / "taken"), "--topic", "/a"], "already exists"),
-                           ([str(tmp_path / "new"), "--params", str(tmp_path / "missing.yaml")], "cannot read")):
+                           ([str(tmp_path / "new"), "--params", str(tmp_path / "missing.yaml")], "cannot read"),
+                           ([str(tmp_path / "new"), "--niceness", "-5"], "--niceness must be 0..19")):
         proc = subprocess.run([sys.executable, "-m", "hetform_bringup.recorder", *extra], env=env,
                               capture_output=True, text=True, timeout=30)
         assert proc.returncode == 1

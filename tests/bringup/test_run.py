@@ -1,7 +1,8 @@
 """`hetform run` end to end: the paper's claims from recorded ground truth, the live graph, faults.
 
-The convergence tests run every node in-process (the same nodes, one executor) to keep the
-suite fast; quickstart runs process per node, as `make demo` does for Example 1.
+The convergence tests run every node in-process (the same nodes, one executor), three such runs
+side by side, to keep the suite fast; quickstart runs process per node, as `make demo` does for
+Example 1.
 """
 from __future__ import annotations
 
@@ -25,8 +26,8 @@ from hetform_bringup.processes import descendants as _children, process_exists
 from hetform_bringup.report import load_run
 from hetform_bringup.plain_loop import run_scenario
 from hetform_bringup.scenario import load, resolve
-from hetform_bringup.testing import wait_for
-from launched import cmdline as _cmdline, command_stamps, launch as _launch, niceness
+from hetform_bringup.testing import unique_domain_id, wait_for
+from launched import cmdline as _cmdline, command_stamps, finish, launch as _launch, niceness, thread_niceness
 
 pytestmark = [pytest.mark.timeout(300), pytest.mark.slow]
 
@@ -38,44 +39,63 @@ def rms_series(bag: Path) -> tuple[np.ndarray, np.ndarray]:
     return run.t, np.sqrt(np.mean(np.sum(e * e, axis=2), axis=1))
 
 
-def test_example1_pentagram_converges_despite_the_link_breaks(tmp_path, domain_id, capfd):
+# The three convergence runs, in-process and lockstep: each is one Python thread (the whole graph on
+# one executor) and deterministic whatever the load, so they run side by side on the two cores,
+# about 1.7 times the throughput of one after the other.
+CONVERGENCE_RUNS = {
+    "example1": ["example1_pentagram", "--controller-preset", "precise", "--topics", "/sim/ground_truth",
+                 "/agent_6/status", "/agent_9/status"],
+    "example2": ["example2_triangle", "--topics", "/sim/ground_truth"],
+    "line_abreast": ["line_abreast", "--topics", "/sim/ground_truth"],
+}
+
+
+@pytest.fixture(scope="module")
+def convergence_runs(tmp_path_factory) -> dict[str, tuple[int, str, Path]]:
+    """(exit code, output, bag) of each of CONVERGENCE_RUNS, run at the same time."""
+    started = {}
+    for name, args in CONVERGENCE_RUNS.items():
+        folder = tmp_path_factory.mktemp(name)
+        started[name] = (_launch([*args, "--in-process"], folder, unique_domain_id()), folder)
+    outputs = {name: finish(proc, 800) for name, (proc, _) in started.items()}
+    return {name: (proc.returncode, outputs[name], folder / "run" / "bag") for name, (proc, folder) in started.items()}
+
+
+@pytest.mark.timeout(900)
+def test_example1_pentagram_converges_despite_the_link_breaks(convergence_runs):
     """The paper's claim (< 0.1 m by 30 s), and issue 7's: ``precise`` below 1 cm from 35 s."""
-    code = hetform(["run", "example1_pentagram", "--in-process", "--controller-preset", "precise",
-                    "--run-dir", str(tmp_path / "run"),
-                    "--domain", str(domain_id), "--topics", "/sim/ground_truth", "/agent_6/status",
-                    "/agent_9/status"])
-    out = capfd.readouterr().out
+    code, out, bag = convergence_runs["example1"]
     assert code == 0, out
-    t, rms = rms_series(tmp_path / "run" / "bag")
+    t, rms = rms_series(bag)
     assert t[-1] == pytest.approx(45.0) and len(t) == 4501  # every step recorded
     assert np.all(rms[t >= 30.0] < 0.1), f"RMS {rms[t >= 30.0].max():.3f} m after 30 s"
     assert np.all(rms[t >= 35.0] < 0.01), f"RMS {rms[t >= 35.0].max():.4f} m after 35 s"
     assert rms[0] > 1.0  # it started far away: the test is not vacuous
     # The breaks at 5 s: agents 6 and 9 drop a neighbor, renormalise and report DEGRADED.
-    run = load_run(tmp_path / "run" / "bag")
+    run = load_run(bag)
     for agent in (6, 9):
         stamps, modes = run.modes[agent]
         assert np.all(modes[stamps > 5.1] == 2) and np.all(modes[stamps < 4.9] != 2)
     assert "RMS formation error:" in out and "settling time" in out
 
 
-def test_example2_triangle_converges_by_35_s(tmp_path, domain_id, capfd):
-    code = hetform(["run", "example2_triangle", "--in-process", "--run-dir", str(tmp_path / "run"),
-                    "--domain", str(domain_id), "--topics", "/sim/ground_truth"])
-    assert code == 0, capfd.readouterr().out
-    t, rms = rms_series(tmp_path / "run" / "bag")
+@pytest.mark.timeout(900)
+def test_example2_triangle_converges_by_35_s(convergence_runs):
+    code, out, bag = convergence_runs["example2"]
+    assert code == 0, out
+    t, rms = rms_series(bag)
     assert t[-1] == pytest.approx(60.0)
     assert np.all(rms[t >= 35.0] < 0.1), f"RMS {rms[t >= 35.0].max():.3f} m after 35 s"
 
 
-def test_line_abreast_closes_its_lateral_gaps_by_the_targets(tmp_path, domain_id, capfd):
+@pytest.mark.timeout(900)
+def test_line_abreast_closes_its_lateral_gaps_by_the_targets(convergence_runs):
     """LOS guidance (the default preset): every follower of the V < 0.1 m by 20 s, < 1 cm by 30 s;
     the paper's scheme (guidance: none) keeps its 2 m RMS lateral error for ever."""
-    code = hetform(["run", "line_abreast", "--in-process", "--run-dir", str(tmp_path / "run"),
-                    "--domain", str(domain_id), "--topics", "/sim/ground_truth"])
-    assert code == 0, capfd.readouterr().out
-    run = load_run(tmp_path / "run" / "bag")
-    t, rms = rms_series(tmp_path / "run" / "bag")
+    code, out, bag = convergence_runs["line_abreast"]
+    assert code == 0, out
+    run = load_run(bag)
+    t, rms = rms_series(bag)
     assert t[-1] == pytest.approx(40.0) and rms[0] > 1.5
     e = np.hypot(run.error[:, run.followers, 0], run.error[:, run.followers, 1])
     assert e[t >= 20.0].max() < 0.1, f"max |e_i| {e[t >= 20.0].max():.3f} m after 20 s"
@@ -158,19 +178,20 @@ def test_live_graph_premise_then_ctrl_c_leaves_no_child(tmp_path, domain_id, ros
             assert wait_for(lambda: readers(topic) == expected, 30), readers(topic)
         children = _children(proc.pid)
         assert len(children) >= 3 and all(process_exists(c) for c in children)
-        # Lockstep too: the recorder yields the cores to the control loop (docs/realtime.md#recording).
-        def kind(pid: int) -> str:
-            command = _cmdline(pid)
-            return "recorder" if " node recorder " in command else command.split(" -m ")[1].split()[0]
-
-        own = os.nice(0)
-        nice: dict[str, set[int | None]] = {}
-        for child in children:
-            if " -m " in _cmdline(child):
-                nice.setdefault(kind(child), set()).add(niceness(child))
-        assert nice == {"recorder": {min(19, own + RECORDER_NICENESS)}, "hetform_sim.node": {own},
-                        "hetform_agent.node": {own}}, nice
         assert wait_for(lambda: latest and latest[-1] >= 1, 60), "the run did not get under way"
+        # Lockstep too: once under way, the recorder yields the cores to the control loop, every one
+        # of its threads (docs/realtime.md#recording).
+        own = os.nice(0)
+        modules = {c: _cmdline(c).split(" -m ")[1].split()[0] for c in children if " -m " in _cmdline(c)}
+        recorder = next(c for c, module in modules.items() if module == "hetform_bringup.recorder")
+        assert wait_for(lambda: thread_niceness(recorder) == {min(19, own + RECORDER_NICENESS)}, 10), \
+            thread_niceness(recorder)
+        nice: dict[str, set[int | None]] = {}
+        for child, module in modules.items():
+            nice.setdefault(module, set()).add(niceness(child))
+        assert nice == {"hetform_bringup.recorder": {min(19, own + RECORDER_NICENESS)}, "hetform_sim.node": {own},
+                        "hetform_agent.node": {own}}, nice
+        assert len(os.listdir(f"/proc/{recorder}/task")) > 1  # its DDS threads are among those niced
     finally:
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=60)
