@@ -42,8 +42,8 @@ at once. Localhost discovery reaches the first 32 participant ports only, and th
 to what else runs on the domain (docs/deployment.md#many-processes)."""
 
 
-def _await_in_graph(node, slices, names: list[str]) -> None:
-    """Spin until every fully qualified node name in ``names`` is in the graph, bounded.
+def _await_in_graph(node, slices, names: list[str]) -> bool:
+    """Spin until every fully qualified node name in ``names`` is in the graph, bounded; True if they are.
 
     Fast DDS's localhost discovery (Jazzy's rmw_fastrtps, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST)
     announces a participant to the first 32 participant ports of the host only, so two
@@ -55,8 +55,9 @@ def _await_in_graph(node, slices, names: list[str]) -> None:
     while time.monotonic() < deadline:
         present = {f"{ns.rstrip('/')}/{name}" for name, ns in node.get_node_names_and_namespaces()}
         if all(n in present for n in names):
-            return
+            return True
         slices.spin()
+    return False
 
 
 def _stop_every_node(group, report) -> None:
@@ -179,8 +180,14 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
             group.start("recorder", argv_of("recorder", [*node_argv("recorder", plan), "--niceness",
                                                          str(RECORDER_NICENESS)]), logs / "recorder.log")
         sim = group.start("sim", argv_of("sim", node_argv("sim", plan)), logs / "sim.log")
-        if len(scenario.node_ids) + 3 > STAGED_START_PARTICIPANTS:
-            _await_in_graph(node, slices, [SIMULATOR_NODE] + ([RECORDER_NODE] if plan.bag is not None else []))
+        participants = len(scenario.node_ids) + 3
+        if participants > STAGED_START_PARTICIPANTS:
+            first = [SIMULATOR_NODE] + ([RECORDER_NODE] if plan.bag is not None else [])
+            waited = time.monotonic()
+            joined = _await_in_graph(node, slices, first)
+            report(f"{participants} DDS participants: starting the agents once {' and '.join(first)} "
+                   f"{'joined' if joined else 'had not joined'} the graph, after {time.monotonic() - waited:.1f} s "
+                   "(docs/deployment.md#many-processes)")
         for agent in scenario.node_ids:
             group.start(f"agent_{agent}", argv_of(f"agent_{agent}", node_argv("agent", plan, agent)),
                         logs / f"agent_{agent}.log")

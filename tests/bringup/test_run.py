@@ -109,6 +109,7 @@ def test_quickstart_process_per_node(tmp_path, domain_id):
     proc = _launch(["quickstart"], tmp_path, domain_id)
     out, _ = proc.communicate(timeout=120)
     assert proc.returncode == 0, out
+    assert "DDS participants" not in out  # 5 participants: every node started at once
     t, rms = rms_series(tmp_path / "run" / "bag")
     # Started 0.5-0.6 m off its lateral lines: only the default preset's LOS guidance closes that.
     assert len(t) == 1201 and rms[0] > 0.5 and rms[t >= 10.0].max() < 0.01
@@ -136,6 +137,20 @@ def test_quickstart_process_per_node(tmp_path, domain_id):
     for name in ("trajectories.png", "rms_error.png", "agent_error.png"):
         png = (tmp_path / "plots" / name).read_bytes()
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+
+
+def test_more_than_24_participants_start_the_agents_once_the_simulator_and_the_recorder_are_in(tmp_path, domain_id):
+    """docs/deployment.md#many-processes: 21 followers and the leader's node, with the simulator,
+    the recorder and the launcher, are 25 participants, one more than start at once."""
+    scenario = tmp_path / "rings_21.yaml"
+    assert hetform(["generate", "21", "--out", str(scenario)]) == 0
+    proc = _launch([str(scenario), "--duration", "0.1", "--topics", "/sim/ground_truth"], tmp_path, domain_id)
+    out = finish(proc, 240)
+    assert proc.returncode == 0, out
+    assert re.search(r"^25 DDS participants: starting the agents once /sim/simulator and /hetform/recorder joined "
+                     r"the graph, after [\d.]+ s", out, re.M), out
+    t, _ = rms_series(tmp_path / "run" / "bag")
+    assert len(t) == 11
 
 
 ALLOWED = {
