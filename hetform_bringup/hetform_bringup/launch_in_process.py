@@ -1,7 +1,9 @@
 """A run with every node in this process (``hetform run --in-process``)."""
 from __future__ import annotations
 
+import contextlib
 import os
+from typing import Iterator
 
 from hetform_agent.common import EXIT_DIVERGED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK
 
@@ -10,6 +12,27 @@ from .launch_processes import child_env, node_argv
 from .launch_watch import (
     SUPERVISE_PERIOD_S, GroundTruthWatch, Progress, await_run_stats, print_summary, stop_due_agents, watch_node,
 )
+
+
+PUBLICATION_MODE_VARIABLE = "RMW_FASTRTPS_PUBLICATION_MODE"
+ASYNCHRONOUS_PUBLICATION = "ASYNCHRONOUS"
+"""The publication mode of a recorded in-process run's participant: Fast DDS's own thread writes
+each sample to the recorder's process, on the other core, instead of the graph's one Python
+thread (docs/realtime.md#recording). A mode set in the environment is kept."""
+
+
+@contextlib.contextmanager
+def publication_mode(mode: str | None) -> Iterator[None]:
+    """``RMW_FASTRTPS_PUBLICATION_MODE=mode`` within the block unless it is set (or ``mode`` is None)."""
+    if mode is None or PUBLICATION_MODE_VARIABLE in os.environ:
+        yield
+        return
+    os.environ[PUBLICATION_MODE_VARIABLE] = mode
+    try:
+        yield
+    finally:
+        # The nodes' processes of a later run in this process (tests, benches) must not inherit it.
+        del os.environ[PUBLICATION_MODE_VARIABLE]
 
 
 def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: list | None = None) -> int:
@@ -37,10 +60,12 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
     clean_before_run(report)  # before this process's DDS participant takes a port
     context = Context()
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    rclpy.init(context=context, domain_id=plan.domain_id)
-    executor = make_executor(context)
-    watch = GroundTruthWatch()
-    launcher_node = watch_node(context, watch, scenario.node_ids)
+    with publication_mode(ASYNCHRONOUS_PUBLICATION if plan.bag is not None else None):
+        # The process's DDS participant, which reads the mode, comes with its first node.
+        rclpy.init(context=context, domain_id=plan.domain_id)
+        executor = make_executor(context)
+        watch = GroundTruthWatch()
+        launcher_node = watch_node(context, watch, scenario.node_ids)
     nodes = [launcher_node]
     group = ProcessGroup(child_env(plan))
     code = EXIT_OK
