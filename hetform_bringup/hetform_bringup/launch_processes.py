@@ -36,7 +36,7 @@ FIRST_NODES_WAIT_S = 20.0
 the agents [s] (then it starts them anyway; the simulator's start gate names what is missing)."""
 
 STAGED_START_PARTICIPANTS = 24
-"""A run with more DDS participants than this (agents + simulator + recorder + launcher) starts its
+"""A run with more DDS participants than this (agents, simulator, recorder if any, launcher) starts its
 agents only once the simulator and the recorder are in the graph; a smaller one starts every node
 at once. Localhost discovery reaches the first 32 participant ports only, and the other 8 are left
 to what else runs on the domain (docs/deployment.md#many-processes)."""
@@ -180,9 +180,9 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
             group.start("recorder", argv_of("recorder", [*node_argv("recorder", plan), "--niceness",
                                                          str(RECORDER_NICENESS)]), logs / "recorder.log")
         sim = group.start("sim", argv_of("sim", node_argv("sim", plan)), logs / "sim.log")
-        participants = len(scenario.node_ids) + 3
+        first = [SIMULATOR_NODE] + ([RECORDER_NODE] if plan.bag is not None else [])
+        participants = len(scenario.node_ids) + len(first) + 1  # and the launcher's
         if participants > STAGED_START_PARTICIPANTS:
-            first = [SIMULATOR_NODE] + ([RECORDER_NODE] if plan.bag is not None else [])
             waited = time.monotonic()
             joined = _await_in_graph(node, slices, first)
             report(f"{participants} DDS participants: starting the agents once {' and '.join(first)} "
