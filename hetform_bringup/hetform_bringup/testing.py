@@ -20,6 +20,8 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 
 # Linux DDS ports are safe for domains 0..101; spread concurrent test processes by pid.
 _DOMAINS = itertools.count((os.getpid() * 7) % 90)
+_SPIN_SLICE_S = 0.05
+"""Longest a BackgroundExecutor's thread takes to see shutdown() [s]."""
 
 
 def unique_domain_id() -> int:
@@ -47,12 +49,17 @@ class BackgroundExecutor:
 
     def __init__(self, context: Context) -> None:
         self.executor = SingleThreadedExecutor(context=context)
+        self._stopping = threading.Event()
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
 
     def _spin(self) -> None:
+        # Slices, so that shutdown() can stop the thread before it destroys the executor: rclpy's
+        # Executor.shutdown() destroys its guard conditions while a spin in another thread may still
+        # be in a callback that triggers one (InvalidHandle "destruction was requested").
         with contextlib.suppress(rclpy.executors.ExternalShutdownException):
-            self.executor.spin()
+            while not self._stopping.is_set():
+                self.executor.spin_once(timeout_sec=_SPIN_SLICE_S)
 
     def add_node(self, node) -> None:
         """Spin ``node`` from now on."""
@@ -60,10 +67,11 @@ class BackgroundExecutor:
 
     def shutdown(self, timeout_s: float = 5.0) -> None:
         """Stop spinning and destroy every node; raises if the spin thread does not stop."""
-        self.executor.shutdown(timeout_sec=timeout_s)
+        self._stopping.set()
         self._thread.join(timeout_s)
         if self._thread.is_alive():
             raise RuntimeError("executor thread did not stop")
+        self.executor.shutdown(timeout_sec=timeout_s)
         for node in list(self.executor.get_nodes()):
             self.executor.remove_node(node)
             node.destroy_node()

@@ -38,6 +38,23 @@ def cmdline(pid: int) -> str:
         return ""
 
 
+def still_running(pids: list[int]) -> list[str]:
+    """Each live process of ``pids`` as "pid state [wchan of each thread]: cmdline", for the message
+    of an assertion that they are all gone (a hang in a shutdown shows where it waits)."""
+    out = []
+    for pid in pids:
+        fields = stat_fields(f"/proc/{pid}/stat")
+        if fields is None or fields[0] == "Z":
+            continue
+        try:
+            waits = sorted(wchan if (wchan := Path(f"/proc/{pid}/task/{task}/wchan").read_text()) not in ("", "0")
+                           else "running" for task in os.listdir(f"/proc/{pid}/task"))
+        except OSError:
+            waits = []
+        out.append(f"{pid} {fields[0]} {waits}: {cmdline(pid)}")
+    return out
+
+
 def niceness(pid: int) -> int | None:
     """The nice value of a process (field 19 of /proc/<pid>/stat), None once it is gone."""
     fields = stat_fields(f"/proc/{pid}/stat")

@@ -23,7 +23,7 @@ from hetform_bringup.latency import LatencyStats, bag_latencies
 from hetform_bringup.processes import descendants, process_exists
 from hetform_bringup.scenario import resolve
 from hetform_bringup.testing import wait_for
-from launched import command_stamps
+from launched import command_stamps, still_running
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(400),
               pytest.mark.skipif(hosts.unavailable_reason() is not None, reason=hosts.unavailable_reason() or "")]
@@ -234,7 +234,7 @@ def test_a_sigkilled_launcher_leaves_no_process_and_its_namespaces_go_at_the_nex
     finally:
         run.finish(30)
     # PR_SET_PDEATHSIG: the nodes die with the launcher; its namespaces stay until the next start.
-    assert wait_for(lambda: not any(process_exists(c) for c in children), 15)
+    assert wait_for(lambda: not any(process_exists(c) for c in children), 15), still_running(children)
     assert all(_netns_pids(ns) == [] for ns in namespaces)
     prefix = namespaces[0].rsplit("-", 1)[0]
     mine = sorted(ns for ns in hosts.list_namespaces() if ns.startswith(prefix + "-"))
