@@ -9,10 +9,12 @@ float64 real_time_factor      # simulated seconds per wall second over that span
 uint32 overruns               # realtime: steps published more than overrun_tolerance_s after start + k h
 float64 overrun_tolerance_s   # [s]
 float64 max_lag_s             # realtime: largest publication delay behind start + k h [s]
+uint32 unsent                 # realtime: steps integrated while catching up, their sample sent to no agent
 bool kept_up                  # realtime: RTF >= 0.99 and overruns < 0.5 % of steps (lockstep: true)
 # Per agent with a plant, ascending ids. A step's command is on time when the command stamped
 # t_k reaches the simulator before step k is integrated, late when it arrives after, missing when
-# it never arrives (the world holds the last valid command meanwhile). Latency: wall time from
+# its sample went out but it never arrives (the world holds the last valid command meanwhile);
+# on_time + late + missing = steps - unsent. Latency: wall time from
 # the start of publishing the sample of step k to receiving the command stamped t_k [s].
 uint32[] ids
 uint32[] on_time

@@ -140,7 +140,7 @@ def run_stats_message(timing: RunTiming, stamp: Stamp) -> RunStats:
     msg = RunStats(mode=timing.mode, steps=timing.steps, control_period_s=timing.control_period_s,
                    wall_s=timing.wall_s, real_time_factor=timing.real_time_factor, overruns=timing.overruns,
                    overrun_tolerance_s=timing.overrun_tolerance_s, max_lag_s=timing.max_lag_s,
-                   kept_up=timing.kept_up)
+                   unsent=timing.unsent, kept_up=timing.kept_up)
     set_stamp(msg.header.stamp, stamp)
     agents = timing.agents
     msg.ids = [a.id for a in agents]
@@ -159,4 +159,4 @@ def run_timing_of(msg: RunStats) -> RunTiming:
                                                       msg.latency_p50_s, msg.latency_p99_s, msg.latency_max_s))
     return RunTiming(msg.mode, int(msg.steps), float(msg.control_period_s), float(msg.wall_s),
                      float(msg.real_time_factor), int(msg.overruns), float(msg.overrun_tolerance_s),
-                     float(msg.max_lag_s), agents)
+                     float(msg.max_lag_s), agents, int(msg.unsent))

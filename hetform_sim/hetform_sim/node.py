@@ -35,10 +35,11 @@ truth is out; wait for participants to report it) -> DONE (``done`` holds the Ru
 Realtime (docs/realtime.md): after the same start gate, step k is due at start + k h on the
 steady clock; a wall timer at ``control_rate_hz`` publishes every step that is due (catching up
 after a late tick: the missed steps are integrated and recorded but get no sensor messages,
-within one period of work per tick), with the newest valid command of each
-agent held; a step published more than half a period late is an overrun, counted and logged at
-most once per second with its lag. The same topics go out (``links_up`` empty); participants
-gate only the start and the end (a wall clock cannot wait for them).
+within one period of work per tick, and do not age a command for the actuator watchdog), with
+the newest valid command of each agent held; a step published more than half a period late is
+an overrun, counted and logged at most once per second with its lag. The same topics go out
+(``links_up`` empty); participants gate only the start and the end (a wall clock cannot wait
+for them).
 
 Both modes keep a :class:`~hetform_sim.timekeeping.CommandLedger` (commands on time, late or
 missing per agent, and their latency on this node's clock) and publish the run's
@@ -384,9 +385,10 @@ class SimulatorNode(Node):
         """
         commands, self._pending = self._pending, {}
         t0 = self.world.t
+        sensed = self._ledger.open_step_sent
         self._ledger.close()
         try:
-            rejected = self.world.step(commands)
+            rejected = self.world.step(commands, sensed)
         except Divergence as err:
             self.steps += 1
             self._publish_sample(final=True)
@@ -463,7 +465,8 @@ class SimulatorNode(Node):
 
         Behind by several steps (a late tick), the world integrates the missed ones with the held
         commands but sends their sensors to nobody: sensing them late would only load the agents
-        with stale work. Each missed step is an overrun, and its command counts as missing.
+        with stale work. Each missed step is an overrun, and unsent: nobody's missing command, and it
+        does not age a command for the actuator watchdog.
         """
         now_ns = time.monotonic_ns()
         budget_end = now_ns + self._deadlines.period_ns

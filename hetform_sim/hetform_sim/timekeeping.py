@@ -137,6 +137,9 @@ class CommandLedger:
         self.latencies = {i: LatencyHistogram() for i in self.agent_ids}
         self.closed = 0
         """Steps integrated so far."""
+        self.unsent = 0
+        """Of those, steps whose sample was never published (realtime, catching up): no agent could
+        answer them, so they are nobody's missing command."""
         self._newest: dict[int, int] = {}
         self._answered: set[int] = set()
         self._published = [-1] * _HISTORY
@@ -170,11 +173,18 @@ class CommandLedger:
         for agent_id in self._answered:
             self.on_time[agent_id] += 1
         self._answered.clear()
+        if not self.open_step_sent:
+            self.unsent += 1
         self.closed += 1
 
+    @property
+    def open_step_sent(self) -> bool:
+        """Whether the sample of the open step (the next to be closed) was published."""
+        return self._published[self.closed % _HISTORY] == self.closed
+
     def missing(self, agent_id: int) -> int:
-        """Steps integrated whose command from ``agent_id`` never arrived (so far)."""
-        return self.closed - self.on_time[agent_id] - self.late[agent_id]
+        """Steps whose sample went out but whose command from ``agent_id`` never arrived (so far)."""
+        return self.closed - self.unsent - self.on_time[agent_id] - self.late[agent_id]
 
 
 @dataclass(frozen=True)
@@ -203,6 +213,8 @@ class RunTiming:
     overrun_tolerance_s: float
     max_lag_s: float
     agents: tuple[AgentTiming, ...]
+    unsent: int = 0
+    """Realtime: steps integrated while catching up, whose sample went to no agent."""
 
     @property
     def kept_up(self) -> bool:
@@ -223,6 +235,9 @@ class RunTiming:
             out.append(f"overruns (> {self.overrun_tolerance_s * 1e3:g} ms behind start + k h): {self.overruns}"
                        f" ({100.0 * self.overruns / max(self.steps, 1):.2f} % of steps), max lag"
                        f" {self.max_lag_s * 1e3:.1f} ms")
+            if self.unsent:
+                out.append(f"{self.unsent} of them integrated while catching up, their samples sent to no agent"
+                           f" (so no command could answer them: not counted below)")
             if not self.kept_up:
                 out.append(f"realtime NOT kept: needs RTF >= {MIN_REALTIME_FACTOR:g} and overruns <"
                            f" {100 * MAX_OVERRUN_FRACTION:g} % of steps")
@@ -237,7 +252,7 @@ class RunTiming:
         return {"mode": self.mode, "steps": self.steps, "control_period_s": self.control_period_s,
                 "wall_s": self.wall_s, "real_time_factor": self.real_time_factor, "overruns": self.overruns,
                 "overrun_tolerance_s": self.overrun_tolerance_s, "max_lag_s": self.max_lag_s,
-                "kept_up": self.kept_up,
+                "unsent": self.unsent, "kept_up": self.kept_up,
                 "agents": {str(a.id): {"on_time": a.on_time, "late": a.late, "missing": a.missing,
                                        **{key: _json_float(getattr(a, key)) for key in _LATENCY_KEYS}}
                            for a in self.agents}}
@@ -249,7 +264,7 @@ class RunTiming:
                                    *(math.nan if a[key] is None else a[key] for key in _LATENCY_KEYS))
                        for i, a in data["agents"].items())
         return cls(data["mode"], data["steps"], data["control_period_s"], data["wall_s"], data["real_time_factor"],
-                   data["overruns"], data["overrun_tolerance_s"], data["max_lag_s"], agents)
+                   data["overruns"], data["overrun_tolerance_s"], data["max_lag_s"], agents, data.get("unsent", 0))
 
 
 _LATENCY_KEYS = ("latency_p50_s", "latency_p99_s", "latency_max_s")
@@ -289,4 +304,4 @@ def run_timing(mode: str, period_s: float, wall_ns: int, ledger: CommandLedger,
     return RunTiming(mode, steps, period_s, wall_s, steps * period_s / wall_s if wall_s > 0 else float("nan"),
                      deadlines.overruns if deadlines else 0,
                      deadlines.tolerance_ns * 1e-9 if deadlines else 0.0,
-                     deadlines.max_lag_ns * 1e-9 if deadlines else 0.0, agents)
+                     deadlines.max_lag_ns * 1e-9 if deadlines else 0.0, agents, ledger.unsent)

@@ -28,7 +28,9 @@ goes silent together and i sees a plain link loss.
 Actuator watchdog: a vehicle whose last valid command is older than ``command_timeout_s`` gets
 ``on_command_timeout`` = ``zero`` (the drive stops pushing: every physical input 0) or ``hold``
 (the last command stays, the pre-watchdog behaviour). With zero input a vessel drifts to rest
-through its damping; the frictionless robot and the PVTOL models have none and coast.
+through its damping; the frictionless robot and the PVTOL models have none and coast. A step
+whose sample went to no agent (``step(..., sensed=False)``: a realtime simulator catching up)
+does not age a command: no agent could have answered it.
 
 Sensor noise (:class:`SensorNoise`, per agent with a plant, off by default): white Gaussian noise
 on the agent's own motion (what it senses and also broadcasts to its neighbors) and on its
@@ -163,6 +165,8 @@ class _Plant:
         self.command: tuple[float, float] = (0.0, 0.0)
         self.commanded_at = 0.0
         """When the last valid command was applied [s] (the start counts as a zero command)."""
+        self.unsensed_s = 0.0
+        """Of the time since then, how much was in steps whose sample went to no agent [s]."""
         self.noise = config.noise
         # The spawn key keeps this stream apart from the per-edge loss generators [seed, j, i].
         self.rng = (np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(config.id,)))
@@ -411,7 +415,7 @@ class World:
                     break
         return None if reason is None else CommandRejected(plant.id, t, values, reason)
 
-    def step(self, commands: Mapping[int, Sequence[float]]) -> list[CommandRejected]:
+    def step(self, commands: Mapping[int, Sequence[float]], sensed: bool = True) -> list[CommandRejected]:
         """Apply the commands and integrate every plant over one control period.
 
         A command with a non-finite value, the wrong length or a value outside the agent's
@@ -420,6 +424,10 @@ class World:
         until the actuator watchdog (``command_timeout_s``) applies ``on_command_timeout``.
 
         :param commands: physical inputs per agent id, in ``vehicle.actuator_names`` order.
+        :param sensed: False when the sample of this instant went to no agent (a realtime step
+            that the simulator integrated late, while catching up: docs/realtime.md). No agent
+            could answer it, so it does not age any command for the watchdog: the watchdog
+            takes a vehicle whose agent failed to answer, not one whose simulator fell behind.
         :returns: the rejected commands of this step (for the node to log).
         :raises WorldError: for a command to an agent without a plant.
         :raises Divergence: "diverged: agent N at t = X.XXX s" when a state is not finite or a
@@ -436,12 +444,15 @@ class World:
             rejected = self._guard(plant, command, t0)
             if rejected is None:
                 plant.command = (float(command[0]), float(command[1]))
-                plant.commanded_at = t0
+                plant.commanded_at, plant.unsensed_s = t0, 0.0
             else:
                 self.rejected[agent_id] += 1
                 events.append(rejected)
         self._watchdog(t0)
         period, substep = self._period, self.config.max_substep_s
+        if not sensed:
+            for plant in self._plants.values():
+                plant.unsensed_s += period
         for plant in self._plants.values():
             plant.state = integrate(plant.vehicle, plant.state, plant.command, t0, period, plant.disturbance, substep)
         for cache in self._caches:
@@ -456,12 +467,13 @@ class World:
         return events
 
     def _watchdog(self, t0: float) -> None:
-        """Apply ``on_command_timeout`` to every vehicle whose last valid command is too old at t0."""
+        """Apply ``on_command_timeout`` to every vehicle whose last valid command is too old at t0
+        (counting only the steps whose sample went out, see ``step``)."""
         timeout = self.config.command_timeout_s
         if timeout is None:
             return
         for plant in self._plants.values():
-            if t0 - plant.commanded_at > timeout + _TIME_TOLERANCE_S:
+            if t0 - plant.commanded_at - plant.unsensed_s > timeout + _TIME_TOLERANCE_S:
                 self.timed_out.add(plant.id)
                 if self.config.on_command_timeout == "zero":
                     plant.command = (0.0, 0.0)

@@ -423,6 +423,41 @@ def test_realtime_an_agent_without_fresh_commands_is_silenced_and_rejoins():
     assert (0.0, 0.0) in [applied[t] for t in applied if 0.55 < t < 1.0]  # the watchdog zeroed it meanwhile
 
 
+class Stall(Node):
+    """Blocks the test's one executor thread (simulator and agents alike) for ``for_s`` once, when
+    /clock reaches ``at_s``: a stall of the whole machine."""
+
+    def __init__(self, context, at_s: float, for_s: float) -> None:
+        super().__init__("stall", context=context)
+        self.at_s, self.for_s, self.done = at_s, for_s, False
+        from rosgraph_msgs.msg import Clock
+        self.create_subscription(Clock, "/clock", self._on_clock, 10)
+
+    def _on_clock(self, msg) -> None:
+        if not self.done and stamp_seconds(msg.clock) >= self.at_s:
+            self.done = True
+            time.sleep(self.for_s)
+
+
+def test_realtime_a_stalled_simulator_catches_up_without_taking_any_vehicle_to_the_watchdog():
+    """A 0.3 s stall (15 periods at 50 Hz, three times command_timeout_s): the simulator integrates
+    the missed steps with the held commands and sends their samples to nobody; no agent could answer
+    them, so they do not age its command, and they are unsent, not missing."""
+    stall = []
+    result = run(chain(1.5, mode="realtime", control_rate_hz=50.0), lambda c: chain_agents(c, mode="realtime"),
+                 extra_nodes=lambda c: stall.append(Stall(c, 0.5, 0.3)) or stall)
+    assert result.sim.outcome.exit_code == EXIT_OK and stall[0].done
+    timing = result.sim.timing
+    assert timing.unsent >= 10, timing
+    assert result.sim.deaths == []
+    zeroed = [(stamp_seconds(m.header.stamp), v.id) for m in result.truths if stamp_seconds(m.header.stamp) >= 0.2
+              for v in m.vehicles if tuple(v.actuators) == (0.0, 0.0)]
+    assert zeroed == [], "the watchdog zeroed a vehicle"
+    for agent in timing.agents:
+        assert agent.on_time + agent.late + agent.missing == timing.steps - timing.unsent
+        assert agent.missing <= 3, timing
+
+
 def test_startup_timeout_names_the_missing_agents():
     result = run(chain(0.5, startup_timeout_s=0.5),
                  lambda c: {i: StandinAgent(c, i, n) for i, n in ((0, []), (1, [0]))}, recorder=False)

@@ -43,6 +43,20 @@ def test_ledger_on_time_late_missing_and_latency():
     assert ledger.latencies[2].percentiles() == pytest.approx((6.5e-3, 11.89e-3, 12e-3))
 
 
+def test_ledger_a_step_whose_sample_went_to_nobody_is_unsent_not_missing():
+    ledger = CommandLedger([1])
+    ledger.published(0, 0)
+    assert ledger.open_step_sent
+    ledger.close()  # step 0: sent, not answered: missing
+    assert not ledger.open_step_sent
+    ledger.close()  # step 1: integrated while catching up, no sample
+    ledger.close()  # step 2: the same
+    ledger.published(3, 30 * MS)
+    ledger.received(1, 3, 31 * MS)
+    ledger.close()
+    assert (ledger.closed, ledger.unsent, ledger.on_time[1], ledger.late[1], ledger.missing(1)) == (4, 2, 1, 0, 1)
+
+
 def test_latency_histogram_is_exact_below_1024_ns_and_within_0_2_percent_above():
     exact = LatencyHistogram()
     for value in range(1024):
@@ -80,11 +94,13 @@ def test_latency_percentiles():
     assert (p50, p99, top) == pytest.approx((50.5e-3, 99.01e-3, 100e-3))
 
 
-def _timing(mode: str, rtf_wall_s: float, overruns: int) -> RunTiming:
+def _timing(mode: str, rtf_wall_s: float, overruns: int, unsent: int = 0) -> RunTiming:
+    """1000 steps, every sample answered in 2 ms except the last ``unsent`` ones: never sent."""
     ledger = CommandLedger([1])
     for k in range(1000):
-        ledger.published(k, k * 10 * MS)
-        ledger.received(1, k, k * 10 * MS + 2 * MS)
+        if k < 1000 - unsent:
+            ledger.published(k, k * 10 * MS)
+            ledger.received(1, k, k * 10 * MS + 2 * MS)
         ledger.close()
     deadlines = Deadlines(10 * MS, 0, 5 * MS) if mode == "realtime" else None
     if deadlines is not None:
@@ -108,10 +124,14 @@ def test_figures_and_lines():
     assert lines[1] == "overruns (> 5 ms behind start + k h): 6 (0.60 % of steps), max lag 7.0 ms"
     assert lines[2] == "realtime NOT kept: needs RTF >= 0.99 and overruns < 0.5 % of steps"
     assert lines[-1].split() == ["1", "1000", "0", "0", "2.00", "2.00", "2.00"]
+    behind = _timing("realtime", 10.2, 6, unsent=4)
+    assert behind.unsent == 4 and behind.agents[0].missing == 0
+    assert behind.lines()[2] == ("4 of them integrated while catching up, their samples sent to no agent"
+                                 " (so no command could answer them: not counted below)")
 
 
 def test_round_trips_through_the_message_and_json():
-    timing = _timing("realtime", 10.0, 3)
+    timing = _timing("realtime", 10.0, 3, unsent=2)
     msg = run_stats_message(timing, (10, 0))
     assert isinstance(msg, RunStats) and msg.kept_up and (msg.header.stamp.sec, msg.header.stamp.nanosec) == (10, 0)
     assert run_timing_of(msg) == timing

@@ -452,6 +452,23 @@ def test_the_actuator_watchdog_applies_its_action_after_command_timeout_s(action
     assert world.ground_truth()[0].actuators == (1.0, 0.0) and world.timed_out == set()
 
 
+def test_a_step_sent_to_no_agent_does_not_age_a_command_for_the_watchdog():
+    """Timeout 3 periods: 10 steps integrated unsensed (a realtime simulator catching up) between
+    sensed ones; only the sensed ones count, so the watchdog fires at the 4th sensed step."""
+    world = World(WorldConfig((AgentConfig(0, VESSEL, (0.0, 0.0, 0.0)),), (), command_timeout_s=0.03))
+    world.step({0: (2.0, 0.5)})  # applied at t = 0
+    timed_out = []
+    for sensed in [True, False] + [False] * 9 + [True, True, True]:  # from t = 0.01 on
+        world.step({}, sensed)
+        timed_out.append(0 in world.timed_out)
+    assert timed_out == [False] * 13 + [True]
+    assert world.command_age(0) == pytest.approx(0.15), "the age itself is still the true one"
+    world.step({0: (1.0, 0.0)}, sensed=False)
+    for _ in range(3):
+        world.step({}, sensed=True)
+    assert world.timed_out == set(), "a new command starts the count again"
+
+
 def test_a_rejected_command_does_not_feed_the_watchdog():
     world = World(WorldConfig((AgentConfig(0, VESSEL, (0.0, 0.0, 0.0)),), (), command_timeout_s=0.01))
     world.step({0: (2.0, 0.5)})
