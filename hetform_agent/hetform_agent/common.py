@@ -63,6 +63,8 @@ EXIT_DIVERGED = 3
 EXIT_NODE_DIED = 4
 EXIT_FELL_BEHIND = 5
 """``hetform run --strict-realtime``: the run completed but did not keep real time (docs/realtime.md)."""
+EXIT_DOMAIN_SHARED = 6
+"""Another simulator is on the run's ROS domain: two runs mixed their topics (docs/faults.md)."""
 EXIT_INTERRUPTED = 130
 """SIGINT, as a shell reports it (128 + 2)."""
 

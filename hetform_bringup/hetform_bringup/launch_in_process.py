@@ -5,7 +5,9 @@ import contextlib
 import os
 from typing import Iterator
 
-from hetform_agent.common import EXIT_DIVERGED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK
+from hetform_agent.common import (
+    EXIT_DIVERGED, EXIT_DOMAIN_SHARED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK,
+)
 
 from .launch_plan import LAUNCHER_PARTICIPANT, RunPlan
 from .launch_processes import child_env, node_argv
@@ -108,7 +110,7 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
         await_run_stats(executor, watch)
         outcome = sim.done.result()
         if outcome.exit_code != 0:
-            code = EXIT_DIVERGED if outcome.exit_code == EXIT_DIVERGED else EXIT_FAILED
+            code = outcome.exit_code if outcome.exit_code in (EXIT_DIVERGED, EXIT_DOMAIN_SHARED) else EXIT_FAILED
             report(f"error: {outcome.message}")
     except KeyboardInterrupt:
         code = EXIT_INTERRUPTED
@@ -121,7 +123,7 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
             n.destroy_node()
         context.try_shutdown()
         group.stop_all(report=report)  # the recorder has every step: the simulator waited for its progress
-    print_summary(plan, watch, report, timings)
+    print_summary(plan, watch, report, timings, mixed=code == EXIT_DOMAIN_SHARED)
     return code
 
 

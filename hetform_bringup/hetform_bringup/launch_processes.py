@@ -11,7 +11,9 @@ import signal
 import sys
 import time
 
-from hetform_agent.common import EXIT_DIVERGED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK
+from hetform_agent.common import (
+    EXIT_DIVERGED, EXIT_DOMAIN_SHARED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK,
+)
 
 from .launch_plan import RunPlan
 from .launch_watch import (
@@ -217,7 +219,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
                    f"{f'{latest[0]:.2f} s' if latest else 'start'}: the run is incomplete; stopping every node")
         elif sim_code != 0:
             reason = sim.last_log_line() or kill_signal_name(sim_code)
-            code = EXIT_DIVERGED if sim_code == EXIT_DIVERGED else EXIT_FAILED
+            code = sim_code if sim_code in (EXIT_DIVERGED, EXIT_DOMAIN_SHARED) else EXIT_FAILED
             report(f"error: simulator ended with {kill_signal_name(sim_code)}: {reason}")
             gate_s = scenario.timing.startup_timeout_s
             if watch.latest is None and time.monotonic() - sim.started_at >= gate_s:
@@ -238,7 +240,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
         context.try_shutdown()
         for s, handler in previous.items():
             signal.signal(s, handler)
-    print_summary(plan, watch, report, timings)
+    print_summary(plan, watch, report, timings, mixed=code == EXIT_DOMAIN_SHARED)
     left = group.alive_pids()
     if left:
         report(f"error: processes still running after the stop: {left}")

@@ -307,20 +307,28 @@ def await_run_stats(executor, watch: GroundTruthWatch) -> None:
 
 
 
-def print_summary(plan: RunPlan, watch: GroundTruthWatch, report, timings: list | None = None) -> None:
-    """Print the run's summary; the simulator's RunTiming, if it came, is appended to ``timings``."""
-    if timings is not None and watch.timing is not None:
-        timings.append(watch.timing)
-    for line in watch.summary(plan.scenario.timing.duration_s).lines():
-        report(line)
-    timeline = watch.timeline(plan.scenario.timing.period_s)
-    report("faults: " + ("none" if not timeline else f"{len(timeline)} entries (docs/faults.md)"))
-    for line in timeline:
-        report(f"  {line}")
-    if watch.first_wall is not None:
-        report(f"start-up: first step {watch.first_wall - watch.created:.2f} s after the launch")
-    for line in watch.timing.lines() if watch.timing is not None else ["timing: no /sim/run_stats received"]:
-        report(line)
+def print_summary(plan: RunPlan, watch: GroundTruthWatch, report, timings: list | None = None,
+                  mixed: bool = False) -> None:
+    """Print the run's summary; the simulator's RunTiming, if it came, is appended to ``timings``.
+
+    :param mixed: another run shared the domain: what the watch took came from both, so only the
+        recording is listed.
+    """
+    if mixed:
+        report("no formation summary: the ground truth on this domain came from two runs")
+    else:
+        if timings is not None and watch.timing is not None:
+            timings.append(watch.timing)
+        for line in watch.summary(plan.scenario.timing.duration_s).lines():
+            report(line)
+        timeline = watch.timeline(plan.scenario.timing.period_s)
+        report("faults: " + ("none" if not timeline else f"{len(timeline)} entries (docs/faults.md)"))
+        for line in timeline:
+            report(f"  {line}")
+        if watch.first_wall is not None:
+            report(f"start-up: first step {watch.first_wall - watch.created:.2f} s after the launch")
+        for line in watch.timing.lines() if watch.timing is not None else ["timing: no /sim/run_stats received"]:
+            report(line)
     if plan.bag is not None and (plan.bag / "metadata.yaml").exists():
         import yaml
         info = yaml.safe_load((plan.bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]

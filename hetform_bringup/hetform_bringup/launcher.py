@@ -48,7 +48,9 @@ def add_run_arguments(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("--record", type=Path, metavar="BAG", help="record into this bag folder")
     parser.add_argument("--no-record", action="store_true", help="do not record (overrides the scenario)")
     parser.add_argument("--topics", nargs="+", default=(), metavar="TOPIC", help="record only these topics")
-    parser.add_argument("--domain", type=int, metavar="N", help="ROS_DOMAIN_ID of the run (default: env or 0)")
+    parser.add_argument("--domain", type=int, metavar="N",
+                        help="ROS_DOMAIN_ID of the run (default: env or 0); one run per domain: a second one"
+                             " ends both (exit 6)")
     parser.add_argument("--run-dir", type=Path, metavar="DIR", help="run folder (default runs/<name>-<time>)")
     parser.add_argument("--plots", action="store_true", help="make the plots of the recording at the end")
     parser.add_argument("--controller-preset", metavar="NAME",

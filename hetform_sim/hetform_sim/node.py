@@ -76,7 +76,7 @@ from visualization_msgs.msg import MarkerArray
 
 from hetform_agent import topics
 from hetform_agent.common import (
-    EXIT_BAD_PARAMETERS, EXIT_DIVERGED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, LEADER_ID,
+    EXIT_BAD_PARAMETERS, EXIT_DIVERGED, EXIT_DOMAIN_SHARED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, LEADER_ID,
     stamp_to_ns,
 )
 from hetform_agent.executors import (
@@ -96,6 +96,8 @@ from .world_config import WorldConfigError
 
 _TICK_S = 0.02
 """Wall period of the bookkeeping timer (start gate, re-sends, timeouts) [s]."""
+_ALONE_CHECK_S = 1.0
+"""How often the simulator looks for a second simulator on its ROS domain [s]."""
 _ADVANCE_BUDGET_S = 0.015
 """Longest a callback steps on its own when nobody needs to answer (every agent dead) [s]."""
 _WAIT_LOG_S = 2.0
@@ -213,6 +215,7 @@ class SimulatorNode(Node):
         self._start_ns = 0
         self._ended_at: float | None = None
         self._next_wait_log = self._created_at + _WAIT_LOG_S
+        self._next_alone_check = self._created_at
         self._tick = self.create_timer(_TICK_S, self._on_tick, clock=self._steady)
         self._realtime_timer: Timer | None = None
 
@@ -478,6 +481,8 @@ class SimulatorNode(Node):
 
     def _on_tick(self) -> None:
         now = time.monotonic()
+        if self.phase in (Phase.STARTING, Phase.RUNNING) and not self._alone(now):
+            return
         if self.phase is Phase.STARTING:
             self._check_ready(now)
         elif self.phase is Phase.RUNNING and self._lockstep:
@@ -497,6 +502,25 @@ class SimulatorNode(Node):
         elif self.phase is Phase.FINISHING:
             self._poll_participants(now, self.steps)
             self._check_finished()
+
+    def _alone(self, now: float) -> bool:
+        """False, and the run ends, once a second node of this name is on the domain: two runs on
+        one ROS domain mix their topics (each one's agents take the other's samples), so neither
+        run's result would mean anything. Checked once a second."""
+        if now < self._next_alone_check:
+            return True
+        self._next_alone_check = now + _ALONE_CHECK_S
+        me = (self.get_name(), self.get_namespace())
+        if self.get_node_names_and_namespaces().count(me) < 2:
+            return True
+        message = (f"another {self.get_fully_qualified_name()} is on ROS domain {self.context.get_domain_id()}:"
+                   f" two runs on one domain mix their topics, give each its own (--domain)")
+        if self.phase is Phase.STARTING:
+            self._complete(RunOutcome(EXIT_DOMAIN_SHARED, message))
+        else:
+            self._publish_run_stats(self._stamp)
+            self._finish(RunOutcome(EXIT_DOMAIN_SHARED, message))
+        return False
 
     def _log_resend(self, agents: list[int]) -> None:
         text = (f"step {self.steps} (t = {self.world.t:.3f} s): no answer from agent(s) {agents} within"
@@ -683,7 +707,8 @@ def main(args: list[str] | None = None) -> int:
 
     :param args: command line (``--ros-args ...``); None means ``sys.argv``.
     :returns: exit code 0 (completed), 1 (could not start), 2 (bad parameters), 3 (diverged),
-        130 (interrupted); for non-zero codes the one-line reason goes to stderr.
+        6 (another simulator on the domain), 130 (interrupted); for non-zero codes the one-line
+        reason goes to stderr.
     """
     sigint_through_rclpy_only()
     try:

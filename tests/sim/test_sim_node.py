@@ -18,7 +18,7 @@ from standin import (StandinAgent, StandinRecorder, nan_at, overrides, stamp_sec
 from visualization_msgs.msg import MarkerArray
 
 from hetform_agent import topics
-from hetform_agent.common import EXIT_DIVERGED, EXIT_FAILED, EXIT_OK
+from hetform_agent.common import EXIT_DIVERGED, EXIT_DOMAIN_SHARED, EXIT_FAILED, EXIT_OK
 from hetform_bringup.testing import BackgroundExecutor, isolated_context, wait_for
 from hetform_sim.node import Phase, SimulatorNode
 
@@ -456,6 +456,36 @@ def test_realtime_a_stalled_simulator_catches_up_without_taking_any_vehicle_to_t
     for agent in timing.agents:
         assert agent.on_time + agent.late + agent.missing == timing.steps - timing.unsent
         assert agent.missing <= 3, timing
+
+
+@pytest.mark.parametrize("during_the_run", [False, True])
+def test_a_second_simulator_on_the_domain_ends_both_runs_with_one_line(during_the_run):
+    """Two runs on one ROS domain mix their topics (each one's agents would take the other's
+    samples): each simulator ends its run once it sees the other, before its start or during it."""
+    params = {**chain(10.0), "participants": ["recorder"]}
+    with isolated_context() as context:
+        domain_id = context.get_domain_id()
+        executor = BackgroundExecutor(context)
+        try:
+            sim = SimulatorNode(context=context, parameter_overrides=overrides(params))
+            for node in [sim, *chain_agents(context).values(), StandinRecorder(context)]:
+                executor.add_node(node)
+            if during_the_run:
+                assert wait_for(lambda: sim.steps >= 50, 30), sim.phase
+            other = SimulatorNode(context=context, parameter_overrides=overrides(params))
+            executor.add_node(other)
+            assert wait_for(lambda: sim.done.done() and other.done.done(), 10), (sim.phase, other.phase)
+        finally:
+            executor.shutdown()
+    for node in (sim, other):
+        assert node.outcome.exit_code == EXIT_DOMAIN_SHARED
+        assert node.outcome.message == (f"another /sim/simulator is on ROS domain {domain_id}: two"
+                                        f" runs on one domain mix their topics, give each its own (--domain)")
+    assert other.steps == 0
+    if during_the_run:
+        assert 50 <= sim.steps < 1000 and sim.timing is not None and sim.timing.steps == sim.steps
+    else:
+        assert sim.steps == 0
 
 
 def test_startup_timeout_names_the_missing_agents():
