@@ -388,10 +388,10 @@ class SimulatorNode(Node):
         """
         commands, self._pending = self._pending, {}
         t0 = self.world.t
-        sensed = self._ledger.open_step_sent
+        sample_sent = self._ledger.open_step_sent
         self._ledger.close()
         try:
-            rejected = self.world.step(commands, sensed)
+            rejected = self.world.step(commands, sample_sent)
         except Divergence as err:
             self.steps += 1
             self._publish_sample(final=True)

@@ -29,7 +29,7 @@ Actuator watchdog: a vehicle whose last valid command is older than ``command_ti
 ``on_command_timeout`` = ``zero`` (the drive stops pushing: every physical input 0) or ``hold``
 (the last command stays, the pre-watchdog behaviour). With zero input a vessel drifts to rest
 through its damping; the frictionless robot and the PVTOL models have none and coast. A step
-whose sample went to no agent (``step(..., sensed=False)``: a realtime simulator catching up)
+whose sample went to no agent (``step(..., sample_sent=False)``: a realtime simulator catching up)
 does not age a command: no agent could have answered it.
 
 Sensor noise (:class:`SensorNoise`, per agent with a plant, off by default): white Gaussian noise
@@ -165,7 +165,7 @@ class _Plant:
         self.command: tuple[float, float] = (0.0, 0.0)
         self.commanded_at = 0.0
         """When the last valid command was applied [s] (the start counts as a zero command)."""
-        self.unsensed_s = 0.0
+        self.unsent_s = 0.0
         """Of the time since then, how much was in steps whose sample went to no agent [s]."""
         self.noise = config.noise
         # The spawn key keeps this stream apart from the per-edge loss generators [seed, j, i].
@@ -415,7 +415,7 @@ class World:
                     break
         return None if reason is None else CommandRejected(plant.id, t, values, reason)
 
-    def step(self, commands: Mapping[int, Sequence[float]], sensed: bool = True) -> list[CommandRejected]:
+    def step(self, commands: Mapping[int, Sequence[float]], sample_sent: bool = True) -> list[CommandRejected]:
         """Apply the commands and integrate every plant over one control period.
 
         A command with a non-finite value, the wrong length or a value outside the agent's
@@ -424,7 +424,7 @@ class World:
         until the actuator watchdog (``command_timeout_s``) applies ``on_command_timeout``.
 
         :param commands: physical inputs per agent id, in ``vehicle.actuator_names`` order.
-        :param sensed: False when the sample of this instant went to no agent (a realtime step
+        :param sample_sent: False when the sample of this instant went to no agent (a realtime step
             that the simulator integrated late, while catching up: docs/realtime.md). No agent
             could answer it, so it does not age any command for the watchdog: the watchdog
             takes a vehicle whose agent failed to answer, not one whose simulator fell behind.
@@ -444,15 +444,15 @@ class World:
             rejected = self._guard(plant, command, t0)
             if rejected is None:
                 plant.command = (float(command[0]), float(command[1]))
-                plant.commanded_at, plant.unsensed_s = t0, 0.0
+                plant.commanded_at, plant.unsent_s = t0, 0.0
             else:
                 self.rejected[agent_id] += 1
                 events.append(rejected)
         self._watchdog(t0)
         period, substep = self._period, self.config.max_substep_s
-        if not sensed:
+        if not sample_sent:
             for plant in self._plants.values():
-                plant.unsensed_s += period
+                plant.unsent_s += period
         for plant in self._plants.values():
             plant.state = integrate(plant.vehicle, plant.state, plant.command, t0, period, plant.disturbance, substep)
         for cache in self._caches:
@@ -473,7 +473,7 @@ class World:
         if timeout is None:
             return
         for plant in self._plants.values():
-            if t0 - plant.commanded_at - plant.unsensed_s > timeout + _TIME_TOLERANCE_S:
+            if t0 - plant.commanded_at - plant.unsent_s > timeout + _TIME_TOLERANCE_S:
                 self.timed_out.add(plant.id)
                 if self.config.on_command_timeout == "zero":
                     plant.command = (0.0, 0.0)

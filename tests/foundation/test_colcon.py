@@ -1,48 +1,22 @@
 """The four packages build with colcon in a regular workspace against the same Jazzy wheels.
 
 colcon (colcon-core, colcon-ros, colcon-cmake, colcon-python-setup-py) comes from
-requirements/test.txt; nothing is installed at test time. The sources are copied into a
-temporary workspace so that neither the build nor setuptools' egg-info touch the repository.
+requirements/test.txt; nothing is installed at test time. The build itself starts with the
+session, in the background (``install`` in this folder's conftest.py).
 """
 from __future__ import annotations
 
 import os
 import shlex
-import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from colcon_build import PACKAGES, PREFIX, VENV_BIN
 
-ROOT = Path(__file__).resolve().parents[2]
-PACKAGES = ("hetform_msgs", "hetform_agent", "hetform_sim", "hetform_bringup")
 EXECUTABLES = {"hetform_agent": "hetform_agent", "hetform_sim": "hetform_sim", "hetform_bringup": "hetform"}
-VENV_BIN = Path(sys.executable).parent
-PREFIX = Path(sys.prefix)
-
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(1200)]
-
-
-@pytest.fixture(scope="module")
-def install(tmp_path_factory):
-    """The install space of ``colcon build`` of the four packages (hetform_msgs with CMake)."""
-    ws = tmp_path_factory.mktemp("colcon_ws")
-    for package in PACKAGES:
-        shutil.copytree(ROOT / package, ws / "src" / package,
-                        ignore=shutil.ignore_patterns("*.egg-info", "__pycache__", "build"))
-    env = dict(os.environ, PATH=f"{VENV_BIN}{os.pathsep}{os.environ.get('PATH', '')}",
-               AMENT_PREFIX_PATH=str(PREFIX), CMAKE_PREFIX_PATH=str(PREFIX), COLCON_HOME=str(ws / ".colcon"),
-               MAKEFLAGS="-j2")
-    result = subprocess.run(
-        [str(VENV_BIN / "colcon"), "--log-base", "log", "build", "--base-paths", "src", "--build-base", "build",
-         "--install-base", "install", "--event-handlers", "console_direct-",
-         "--cmake-args", "-DBUILD_TESTING=OFF", f"-DPython3_EXECUTABLE={sys.executable}"],
-        cwd=ws, env=env, capture_output=True, text=True)
-    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
-    finished = [line.split()[2] for line in result.stdout.splitlines() if line.startswith("Finished <<< ")]
-    assert finished == list(PACKAGES)
-    return ws / "install"
 
 
 def _in_install_space(install: Path, command: str) -> subprocess.CompletedProcess:

@@ -453,19 +453,19 @@ def test_the_actuator_watchdog_applies_its_action_after_command_timeout_s(action
 
 
 def test_a_step_sent_to_no_agent_does_not_age_a_command_for_the_watchdog():
-    """Timeout 3 periods: 10 steps integrated unsensed (a realtime simulator catching up) between
-    sensed ones; only the sensed ones count, so the watchdog fires at the 4th sensed step."""
+    """Timeout 3 periods: 10 steps integrated with no sample sent (a realtime simulator catching up) between
+    steps whose sample went out; only those count, so the watchdog fires at the 4th of them."""
     world = World(WorldConfig((AgentConfig(0, VESSEL, (0.0, 0.0, 0.0)),), (), command_timeout_s=0.03))
     world.step({0: (2.0, 0.5)})  # applied at t = 0
     timed_out = []
-    for sensed in [True, False] + [False] * 9 + [True, True, True]:  # from t = 0.01 on
-        world.step({}, sensed)
+    for sample_sent in [True, False] + [False] * 9 + [True, True, True]:  # from t = 0.01 on
+        world.step({}, sample_sent)
         timed_out.append(0 in world.timed_out)
     assert timed_out == [False] * 13 + [True]
     assert world.command_age(0) == pytest.approx(0.15), "the age itself is still the true one"
-    world.step({0: (1.0, 0.0)}, sensed=False)
+    world.step({0: (1.0, 0.0)}, sample_sent=False)
     for _ in range(3):
-        world.step({}, sensed=True)
+        world.step({}, sample_sent=True)
     assert world.timed_out == set(), "a new command starts the count again"
 
 
