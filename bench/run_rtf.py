@@ -49,7 +49,8 @@ def hetform_run(scenario: str, duration: float | None, in_process: bool, record:
 def realtime_figures(scenario: str, duration: float | None, domain: int) -> str:
     """The timing lines of a realtime process-per-node run, and its worst p99 latency."""
     out = run_summary(scenario, duration, False, False, domain, realtime=True).splitlines()
-    timing = [line for line in out if line.startswith(("realtime:", "overruns", "realtime NOT kept"))]
+    timing = [line for line in out if line.startswith(("realtime:", "overruns", "realtime NOT kept"))
+              or re.match(r"^\d+ of them integrated while catching up", line)]
     rows = [line.split() for line in out if re.match(r"^\s+\d+\s+\d+\s+\d+\s+\d+\s", line)]
     if not timing or not rows:
         raise SystemExit("no timing in the summary of the realtime run:\n" + "\n".join(out))
