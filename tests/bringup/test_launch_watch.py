@@ -148,3 +148,18 @@ def test_an_agent_has_answered_once_its_first_mode_arrived():
     assert watch.answered() == set()
     watch.on_mode(3, types.SimpleNamespace(header=types.SimpleNamespace(stamp=Time(sec=0)), mode=0))
     assert watch.answered() == {3}
+
+
+def test_a_run_that_shared_its_domain_gets_no_formation_summary(clock):
+    """Another run's ground truth came in on the same topic: the summary would mix two runs."""
+    watch = GroundTruthWatch()
+    watch.report_progress = lambda stamp: None
+    watch.on_ground_truth(_truth(0.0, (3.0, 4.0), (0.0, 0.0)))
+    plan = types.SimpleNamespace(bag=None, run_dir="runs/x", scenario=types.SimpleNamespace(
+        timing=types.SimpleNamespace(duration_s=1.0, period_s=0.01)))
+    lines = []
+    launch_watch.print_summary(plan, watch, lines.append, mixed=True)
+    assert lines == ["no formation summary: the ground truth on this domain came from two runs", "run folder: runs/x"]
+    lines.clear()
+    launch_watch.print_summary(plan, watch, lines.append)
+    assert lines[0].startswith("RMS formation error:") and "timing: no /sim/run_stats received" in lines
