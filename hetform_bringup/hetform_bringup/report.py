@@ -48,7 +48,7 @@ from hetform_bringup.interfaces import msg_definition
 from hetform_bringup.recorder import ATTACHMENT_KEY, SCENARIO_ATTACHMENT, WALL_END_KEY, WALL_START_KEY
 from hetform_bringup.timeline import AgentEventRecord, mode_periods, timeline_lines
 from hetform_bringup.topic_patterns import I, J, topic_pattern
-from hetform_msgs.msg import AgentEvent, FormationStatus, GroundTruth, RunStats
+from hetform_msgs.msg import AgentEvent, FormationStatus, GroundTruth
 from hetform_sim.messages import run_timing_of
 from hetform_sim.timekeeping import RunTiming
 
@@ -62,6 +62,16 @@ _PER_STEP = topic_pattern(motion_topic(I), cmd_topic(I), status_topic(I), GNSS_T
 
 class ReportError(Exception):
     """A bag that has nothing to report on, or a checkpoint outside the run."""
+
+
+def _recorded_decoder(definition: str):
+    """A decoder of ``/sim/run_stats`` by the definition recorded with it (mcap_ros2), so a bag of an
+    earlier RunStats layout decodes as what it was: decoded with today's type, its fields would
+    be read from the wrong offsets. One message per bag, so the pure-Python decoder costs nothing."""
+    from mcap.records import Schema
+    from mcap_ros2.decoder import DecoderFactory
+    schema = Schema(id=1, name="hetform_msgs/msg/RunStats", encoding="ros2msg", data=definition.encode())
+    return DecoderFactory().decoder_for("cdr", schema)
 
 
 def mode_names() -> dict[int, str]:
@@ -170,7 +180,7 @@ def load_run(bag: str | Path) -> RunData:
             if m.topic == GROUND_TRUTH_TOPIC:
                 truths.append(deserialize_message(m.data, GroundTruth))
             elif m.topic == RUN_STATS_TOPIC:
-                timing = run_timing_of(deserialize_message(m.data, RunStats))
+                timing = run_timing_of(_recorded_decoder(reader.topics[m.topic].definition)(m.data))
             elif (match := _STATUS.match(m.topic)) is not None:
                 status = deserialize_message(m.data, FormationStatus)
                 statuses.setdefault(int(match.group(1)), []).append((header_stamp_ns(m.data), status.mode))

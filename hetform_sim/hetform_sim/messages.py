@@ -153,10 +153,14 @@ def run_stats_message(timing: RunTiming, stamp: Stamp) -> RunStats:
 
 
 def run_timing_of(msg: RunStats) -> RunTiming:
-    """The :class:`RunTiming` a ``/sim/run_stats`` message carries (``kept_up`` is recomputed)."""
+    """The :class:`RunTiming` a ``/sim/run_stats`` message carries (``kept_up`` is recomputed).
+
+    ``msg`` may also be a message decoded by its recorded definition (``hetform report``): one
+    recorded before RunStats had ``unsent`` counts none.
+    """
     agents = tuple(AgentTiming(int(i), int(a), int(b), int(c), float(p50), float(p99), float(m))
                    for i, a, b, c, p50, p99, m in zip(msg.ids, msg.on_time, msg.late, msg.missing,
                                                       msg.latency_p50_s, msg.latency_p99_s, msg.latency_max_s))
     return RunTiming(msg.mode, int(msg.steps), float(msg.control_period_s), float(msg.wall_s),
                      float(msg.real_time_factor), int(msg.overruns), float(msg.overrun_tolerance_s),
-                     float(msg.max_lag_s), agents, int(msg.unsent))
+                     float(msg.max_lag_s), agents, int(getattr(msg, "unsent", 0)))

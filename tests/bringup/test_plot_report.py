@@ -172,3 +172,31 @@ def test_a_bag_without_ground_truth_is_a_clear_error(tmp_path):
         writer.add_channel("/agent_1/status", "hetform_msgs/msg/FormationStatus")
     with pytest.raises(ReportError, match="no /sim/ground_truth"):
         load_run(tmp_path / "status_only")
+
+
+def test_run_stats_of_an_earlier_layout_are_read_by_their_recorded_definition():
+    """A bag recorded before RunStats had ``unsent``: its bytes, read as today's type, put every
+    later field at the wrong offset; read by the definition recorded with them they are what they
+    were, and count no step unsent."""
+    from mcap_ros2._dynamic import serialize_dynamic
+    from rclpy.serialization import deserialize_message
+
+    from hetform_bringup.interfaces import msg_definition
+    from hetform_bringup.report import _recorded_decoder
+    from hetform_msgs.msg import RunStats
+    from hetform_sim.messages import run_timing_of
+
+    definition = msg_definition("hetform_msgs/msg/RunStats")
+    earlier = "\n".join(line for line in definition.splitlines() if not line.startswith("uint32 unsent"))
+    assert earlier != definition
+    message = {"header": {"stamp": {"sec": 3, "nanosec": 0}, "frame_id": ""}, "mode": "lockstep", "steps": 300,
+               "control_period_s": 0.01, "wall_s": 1.27, "real_time_factor": 2.36, "overruns": 0,
+               "overrun_tolerance_s": 0.0, "max_lag_s": 0.0, "kept_up": True, "ids": [1, 2], "on_time": [300, 300],
+               "late": [0, 0], "missing": [0, 0], "latency_p50_s": [3e-3, 3e-3], "latency_p99_s": [6e-3, 6e-3],
+               "latency_max_s": [0.12, 8e-3]}
+    data = serialize_dynamic("hetform_msgs/msg/RunStats", earlier)["hetform_msgs/msg/RunStats"](message)
+    timing = run_timing_of(_recorded_decoder(earlier)(data))
+    assert [(a.id, a.on_time, a.latency_max_s) for a in timing.agents] == [(1, 300, 0.12), (2, 300, 8e-3)]
+    assert (timing.steps, timing.unsent, timing.kept_up) == (300, 0, True)
+    misread = deserialize_message(data, RunStats)
+    assert list(misread.ids) != [1, 2]
