@@ -32,7 +32,7 @@ import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 import yaml
@@ -43,12 +43,12 @@ from hetform_agent.topics import (
     AGENT_EVENTS_TOPIC, CLOCK_TOPIC, GNSS_TOPIC, GROUND_TRUTH_TOPIC, RUN_STATS_TOPIC, cmd_topic, motion_topic,
     neighbor_motion_topic, relative_pose_topic, status_topic,
 )
-from hetform_bringup.bag import BagError, BagReader, header_stamp_ns, stamp_first
-from hetform_bringup.interfaces import msg_definition
+from hetform_bringup.bag import BagError, BagReader, TopicInfo, header_stamp_ns, stamp_first
+from hetform_bringup.interfaces import msg_definition, type_hash
 from hetform_bringup.recorder import ATTACHMENT_KEY, SCENARIO_ATTACHMENT, WALL_END_KEY, WALL_START_KEY
 from hetform_bringup.timeline import AgentEventRecord, mode_periods, timeline_lines
 from hetform_bringup.topic_patterns import I, J, topic_pattern
-from hetform_msgs.msg import AgentEvent, FormationStatus, GroundTruth
+from hetform_msgs.msg import AgentEvent, FormationStatus, GroundTruth, RunStats
 from hetform_sim.messages import run_timing_of
 from hetform_sim.timekeeping import RunTiming
 
@@ -64,13 +64,15 @@ class ReportError(Exception):
     """A bag that has nothing to report on, or a checkpoint outside the run."""
 
 
-def _recorded_decoder(definition: str):
-    """A decoder of ``/sim/run_stats`` by the definition recorded with it (mcap_ros2), so a bag of an
-    earlier RunStats layout decodes as what it was: decoded with today's type, its fields would
-    be read from the wrong offsets. One message per bag, so the pure-Python decoder costs nothing."""
+def topic_decoder(info: TopicInfo, message_type: type) -> Callable[[bytes], Any]:
+    """How to decode one recorded topic: as today's type (rclpy) when the bag's type hash is
+    today's, else by the definition recorded with it (mcap_ros2): a bag of an earlier layout of
+    the type, read as today's, has every later field at the wrong offset."""
+    if info.type_hash and info.type_hash == type_hash(info.type_name):
+        return lambda data: deserialize_message(data, message_type)
     from mcap.records import Schema
     from mcap_ros2.decoder import DecoderFactory
-    schema = Schema(id=1, name="hetform_msgs/msg/RunStats", encoding="ros2msg", data=definition.encode())
+    schema = Schema(id=1, name=info.type_name, encoding="ros2msg", data=info.definition.encode())
     return DecoderFactory().decoder_for("cdr", schema)
 
 
@@ -173,19 +175,26 @@ def load_run(bag: str | Path) -> RunData:
         statuses: dict[int, list[tuple[int, int]]] = {}
         events: list[AgentEventRecord] = []
         timing = None
+        decoders: dict[str, Callable[[bytes], Any]] = {}
+
+        def decode(topic: str, data: bytes, message_type: type) -> Any:
+            if topic not in decoders:
+                decoders[topic] = topic_decoder(reader.topics[topic], message_type)
+            return decoders[topic](data)
+
         for m in reader.messages():
             sequences[m.topic].append(m.sequence)
             if m.topic in stamped:
                 stamps[m.topic].append(header_stamp_ns(m.data))
             if m.topic == GROUND_TRUTH_TOPIC:
-                truths.append(deserialize_message(m.data, GroundTruth))
+                truths.append(decode(m.topic, m.data, GroundTruth))
             elif m.topic == RUN_STATS_TOPIC:
-                timing = run_timing_of(_recorded_decoder(reader.topics[m.topic].definition)(m.data))
+                timing = run_timing_of(decode(m.topic, m.data, RunStats))
             elif (match := _STATUS.match(m.topic)) is not None:
-                status = deserialize_message(m.data, FormationStatus)
+                status = decode(m.topic, m.data, FormationStatus)
                 statuses.setdefault(int(match.group(1)), []).append((header_stamp_ns(m.data), status.mode))
             elif m.topic == AGENT_EVENTS_TOPIC:
-                event = deserialize_message(m.data, AgentEvent)
+                event = decode(m.topic, m.data, AgentEvent)
                 events.append(AgentEventRecord(header_stamp_ns(m.data) * 1e-9, int(event.id), int(event.event),
                                                event.reason))
         text = _scenario_text(reader)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 
@@ -181,8 +182,9 @@ def test_run_stats_of_an_earlier_layout_are_read_by_their_recorded_definition():
     from mcap_ros2._dynamic import serialize_dynamic
     from rclpy.serialization import deserialize_message
 
-    from hetform_bringup.interfaces import msg_definition
-    from hetform_bringup.report import _recorded_decoder
+    from hetform_bringup.bag import TopicInfo
+    from hetform_bringup.interfaces import msg_definition, type_hash
+    from hetform_bringup.report import topic_decoder
     from hetform_msgs.msg import RunStats
     from hetform_sim.messages import run_timing_of
 
@@ -195,8 +197,11 @@ def test_run_stats_of_an_earlier_layout_are_read_by_their_recorded_definition():
                "late": [0, 0], "missing": [0, 0], "latency_p50_s": [3e-3, 3e-3], "latency_p99_s": [6e-3, 6e-3],
                "latency_max_s": [0.12, 8e-3]}
     data = serialize_dynamic("hetform_msgs/msg/RunStats", earlier)["hetform_msgs/msg/RunStats"](message)
-    timing = run_timing_of(_recorded_decoder(earlier)(data))
+    recorded = TopicInfo("/sim/run_stats", "hetform_msgs/msg/RunStats", 1, (), "RIHS01_" + "0" * 64, earlier)
+    timing = run_timing_of(topic_decoder(recorded, RunStats)(data))
     assert [(a.id, a.on_time, a.latency_max_s) for a in timing.agents] == [(1, 300, 0.12), (2, 300, 8e-3)]
     assert (timing.steps, timing.unsent, timing.kept_up) == (300, 0, True)
     misread = deserialize_message(data, RunStats)
     assert list(misread.ids) != [1, 2]
+    today = dataclasses.replace(recorded, type_hash=type_hash("hetform_msgs/msg/RunStats"), definition=definition)
+    assert isinstance(topic_decoder(today, RunStats)(serialize_message(RunStats(steps=7))), RunStats)
