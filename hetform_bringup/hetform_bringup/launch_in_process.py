@@ -5,14 +5,13 @@ import contextlib
 import os
 from typing import Iterator
 
-from hetform_agent.common import (
-    EXIT_DIVERGED, EXIT_DOMAIN_SHARED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK,
-)
+from hetform_agent.common import EXIT_DOMAIN_SHARED, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK
 
 from .launch_plan import LAUNCHER_PARTICIPANT, RunPlan
 from .launch_processes import child_env, node_argv
 from .launch_watch import (
-    SUPERVISE_PERIOD_S, GroundTruthWatch, Progress, await_run_stats, print_summary, stop_due_agents, watch_node,
+    SUPERVISE_PERIOD_S, GroundTruthWatch, Progress, await_run_stats, failed_run_code, print_summary, stop_due_agents,
+    watch_node,
 )
 
 
@@ -110,7 +109,7 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
         await_run_stats(executor, watch)
         outcome = sim.done.result()
         if outcome.exit_code != 0:
-            code = outcome.exit_code if outcome.exit_code in (EXIT_DIVERGED, EXIT_DOMAIN_SHARED) else EXIT_FAILED
+            code = failed_run_code(outcome.exit_code)
             report(f"error: {outcome.message}")
     except KeyboardInterrupt:
         code = EXIT_INTERRUPTED

@@ -11,14 +11,12 @@ import signal
 import sys
 import time
 
-from hetform_agent.common import (
-    EXIT_DIVERGED, EXIT_DOMAIN_SHARED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK,
-)
+from hetform_agent.common import EXIT_DOMAIN_SHARED, EXIT_FAILED, EXIT_INTERRUPTED, EXIT_NODE_DIED, EXIT_OK
 
 from .launch_plan import RunPlan
 from .launch_watch import (
-    SUPERVISE_PERIOD_S, UNANSWERED_START_S, GroundTruthWatch, Progress, await_run_stats, print_summary,
-    stop_due_agents, unanswered_at_start, watch_node,
+    SUPERVISE_PERIOD_S, UNANSWERED_START_S, GroundTruthWatch, Progress, await_run_stats, failed_run_code,
+    print_summary, stop_due_agents, unanswered_at_start, watch_node,
 )
 from .params import SIMULATOR_NODE, agent_node_name
 
@@ -219,7 +217,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
                    f"{f'{latest[0]:.2f} s' if latest else 'start'}: the run is incomplete; stopping every node")
         elif sim_code != 0:
             reason = sim.last_log_line() or kill_signal_name(sim_code)
-            code = sim_code if sim_code in (EXIT_DIVERGED, EXIT_DOMAIN_SHARED) else EXIT_FAILED
+            code = failed_run_code(sim_code)
             report(f"error: simulator ended with {kill_signal_name(sim_code)}: {reason}")
             gate_s = scenario.timing.startup_timeout_s
             if watch.latest is None and time.monotonic() - sim.started_at >= gate_s:

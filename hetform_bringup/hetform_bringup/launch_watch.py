@@ -15,6 +15,8 @@ from typing import Callable, Collection, Iterable, Sequence
 
 import numpy as np
 
+from hetform_agent.common import EXIT_DIVERGED, EXIT_DOMAIN_SHARED, EXIT_FAILED
+
 from .launch_plan import LAUNCHER_PARTICIPANT, RunPlan
 from .report import SETTLING_THRESHOLD_M, settling_time
 from .scenario import STOP_AGENT
@@ -305,6 +307,12 @@ def await_run_stats(executor, watch: GroundTruthWatch) -> None:
     while watch.timing is None and watch.latest is not None and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
 
+
+
+def failed_run_code(simulator_code: int) -> int:
+    """The run's exit code when the simulator ended with ``simulator_code`` != 0: a divergence
+    and a shared domain keep their own, anything else is EXIT_FAILED."""
+    return simulator_code if simulator_code in (EXIT_DIVERGED, EXIT_DOMAIN_SHARED) else EXIT_FAILED
 
 
 def print_summary(plan: RunPlan, watch: GroundTruthWatch, report, timings: list | None = None,
