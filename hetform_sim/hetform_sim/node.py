@@ -98,6 +98,9 @@ _TICK_S = 0.02
 """Wall period of the bookkeeping timer (start gate, re-sends, timeouts) [s]."""
 _ALONE_CHECK_S = 1.0
 """How often the simulator looks for a second simulator on its ROS domain [s]."""
+_SHARED_LINGER_S = 3.0 * _ALONE_CHECK_S
+"""How long a simulator that found another stays in the graph before it ends, so that the other,
+which looks at its own times and may discover it later, finds it too [s]."""
 _ADVANCE_BUDGET_S = 0.015
 """Longest a callback steps on its own when nobody needs to answer (every agent dead) [s]."""
 _WAIT_LOG_S = 2.0
@@ -216,6 +219,7 @@ class SimulatorNode(Node):
         self._ended_at: float | None = None
         self._next_wait_log = self._created_at + _WAIT_LOG_S
         self._next_alone_check = self._created_at
+        self._linger_until = 0.0
         self._tick = self.create_timer(_TICK_S, self._on_tick, clock=self._steady)
         self._realtime_timer: Timer | None = None
 
@@ -515,11 +519,12 @@ class SimulatorNode(Node):
             return True
         message = (f"another {self.get_fully_qualified_name()} is on ROS domain {self.context.get_domain_id()}:"
                    f" two runs on one domain mix their topics, give each its own (--domain)")
-        if self.phase is Phase.STARTING:
-            self._complete(RunOutcome(EXIT_DOMAIN_SHARED, message))
-        else:
+        if self.phase is Phase.RUNNING:
             self._publish_run_stats(self._stamp)
-            self._finish(RunOutcome(EXIT_DOMAIN_SHARED, message))
+        # Ending at once could leave the other run, which had not found this one yet, going on with
+        # agents that took this run's samples.
+        self._linger_until = now + _SHARED_LINGER_S
+        self._finish(RunOutcome(EXIT_DOMAIN_SHARED, message))
         return False
 
     def _log_resend(self, agents: list[int]) -> None:
@@ -674,7 +679,10 @@ class SimulatorNode(Node):
         self._check_finished()
 
     def _check_finished(self) -> None:
-        if self.phase is Phase.FINISHING and self._gate.allows(self.steps):
+        """Complete once the participants have the last step (no step was published before the
+        start) and a found second simulator has had its time to find this one."""
+        if (self.phase is Phase.FINISHING and time.monotonic() >= self._linger_until
+                and (self._run_started_at is None or self._gate.allows(self.steps))):
             self._complete(self._final_outcome)
 
     def _summary(self, outcome: RunOutcome) -> str:

@@ -20,7 +20,7 @@ from visualization_msgs.msg import MarkerArray
 from hetform_agent import topics
 from hetform_agent.common import EXIT_DIVERGED, EXIT_DOMAIN_SHARED, EXIT_FAILED, EXIT_OK
 from hetform_bringup.testing import BackgroundExecutor, isolated_context, wait_for
-from hetform_sim.node import Phase, SimulatorNode
+from hetform_sim.node import _SHARED_LINGER_S, Phase, SimulatorNode
 
 pytestmark = pytest.mark.slow
 
@@ -473,8 +473,12 @@ def test_a_second_simulator_on_the_domain_ends_both_runs_with_one_line(during_th
             if during_the_run:
                 assert wait_for(lambda: sim.steps >= 50, 30), sim.phase
             other = SimulatorNode(context=context, parameter_overrides=overrides(params))
+            met = time.monotonic()
             executor.add_node(other)
             assert wait_for(lambda: sim.done.done() and other.done.done(), 10), (sim.phase, other.phase)
+            # Each stays in the graph for a while after it found the other, so that a simulator
+            # that discovers it later still finds it (a second run on another host or process).
+            assert time.monotonic() - met >= _SHARED_LINGER_S
         finally:
             executor.shutdown()
     for node in (sim, other):
