@@ -32,8 +32,8 @@ from typing import Sequence
 from hetform_agent.common import EXIT_FAILED, EXIT_OK
 
 from .bag_layout import (
-    HETFORM_METADATA_RECORD, LIBRARY, METADATA_FILE, METADATA_VERSION, ROS_DISTRO, STORAGE_ID, BagError, BagMessage,
-    TopicInfo, header_stamp_ns, stamp_first,
+    BAG_ARGUMENT_HELP, HETFORM_METADATA_RECORD, LIBRARY, METADATA_FILE, METADATA_VERSION, ROS_DISTRO, STORAGE_ID,
+    BagError, BagMessage, TopicInfo, header_stamp_ns, stamp_first,
 )
 from .bag_qos import DEFAULT_QOS, INFINITE_NS, QosSpec, parse_qos_yaml, qos_yaml
 from .bag_reader import BagReader
@@ -63,7 +63,8 @@ def bag_main(argv: Sequence[str] | None = None) -> int:
 
 
 __all__ = [
-    "DEFAULT_CHUNK_SIZE", "DEFAULT_FLUSH_INTERVAL_S", "DEFAULT_QOS", "HETFORM_METADATA_RECORD", "INFINITE_NS",
+    "BAG_ARGUMENT_HELP", "DEFAULT_CHUNK_SIZE", "DEFAULT_FLUSH_INTERVAL_S", "DEFAULT_QOS", "HETFORM_METADATA_RECORD",
+    "INFINITE_NS",
     "LIBRARY", "METADATA_FILE", "METADATA_VERSION", "ROS_DISTRO", "STORAGE_ID", "BagError", "BagMessage",
     "BagReader", "BagWriter", "QosSpec", "Recovery", "TopicInfo", "bag_main", "header_stamp_ns", "parse_qos_yaml",
     "qos_yaml", "recover", "stamp_first",

@@ -16,6 +16,11 @@ STORAGE_ID = "mcap"
 ROS_DISTRO = "jazzy"
 LIBRARY = "hetform-bag"
 HETFORM_METADATA_RECORD = "hetform"
+# Where `hetform run` puts a run's bag inside its run folder, so that the run folder itself can
+# be handed to report, plot and replay.
+RUN_BAG_FOLDER = "bag"
+RUN_SCENARIO_FILE = "scenario.yaml"
+BAG_ARGUMENT_HELP = "bag folder, .mcap file, or the run folder that holds the bag"
 # A Header (or a bare builtin_interfaces/Time) first: its stamp is the first 8 bytes after the
 # 4-byte CDR encapsulation header.
 _STAMP_FIRST_TYPES = ("std_msgs/Header", "builtin_interfaces/Time")

@@ -10,7 +10,8 @@ import yaml
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
-from .bag_layout import HETFORM_METADATA_RECORD, METADATA_FILE, STORAGE_ID, BagError, BagMessage, TopicInfo
+from .bag_layout import (HETFORM_METADATA_RECORD, METADATA_FILE, RUN_BAG_FOLDER, RUN_SCENARIO_FILE, STORAGE_ID,
+                         BagError, BagMessage, TopicInfo)
 from .bag_qos import parse_qos_yaml
 
 
@@ -25,6 +26,10 @@ def _resolve(path: str | os.PathLike) -> tuple[Path, Path, dict | None]:
         return path, path, None
     meta_file = path / METADATA_FILE
     if not meta_file.is_file():
+        if (path / RUN_BAG_FOLDER).is_dir():
+            return _resolve(path / RUN_BAG_FOLDER)
+        if (path / RUN_SCENARIO_FILE).is_file():
+            raise BagError(f"{path}: a run folder without a bag (the run was not recorded)")
         if list(path.glob("*.mcap")):
             raise BagError(f"{path}: no {METADATA_FILE}, the recording was not finalised "
                            f"(recover it: python -m hetform_bringup.bag recover {path} OUT)")

@@ -23,7 +23,7 @@ from hetform_agent.common import EXIT_FAILED, EXIT_OK
 from hetform_agent.topics import cmd_topic, motion_topic
 from hetform_sim.timekeeping import latency_percentiles
 
-from .bag import BagReader, header_stamp_ns
+from .bag import BAG_ARGUMENT_HELP, BagReader, header_stamp_ns
 from .topic_patterns import I, topic_pattern
 
 _TOPICS = {"motion": topic_pattern(motion_topic(I)), "cmd": topic_pattern(cmd_topic(I))}
@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from .bag import BagError
     parser = argparse.ArgumentParser(prog="python -m hetform_bringup.latency", description=__doc__.splitlines()[0])
-    parser.add_argument("bag")
+    parser.add_argument("bag", help=BAG_ARGUMENT_HELP)
     args = parser.parse_args(argv)
     try:
         lines = latency_lines(args.bag)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
+from .bag_layout import RUN_BAG_FOLDER, RUN_SCENARIO_FILE
 from .check import load_checked
 from .params import write_parameter_files
 from .scenario import Scenario, resolve
@@ -93,7 +94,7 @@ def plan_run(scenario_arg: str, *, run_dir: Path | None = None, bag: Path | None
         raise LaunchError(f"run folder {run_dir} exists and is not empty")
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "logs").mkdir(exist_ok=True)
-    shutil.copyfile(path, run_dir / "scenario.yaml")
+    shutil.copyfile(path, run_dir / RUN_SCENARIO_FILE)
     participants = [LAUNCHER_PARTICIPANT] + (["recorder"] if scenario.record.enabled else [])
     param_files = write_parameter_files(scenario, run_dir, participants)
     try:
@@ -101,7 +102,7 @@ def plan_run(scenario_arg: str, *, run_dir: Path | None = None, bag: Path | None
     except RecorderError as err:
         raise LaunchError(str(err)) from None
     if scenario.record.enabled and bag is None:
-        bag = run_dir / "bag"
+        bag = run_dir / RUN_BAG_FOLDER
     if domain_id is None:
         domain_id = int(os.environ.get("ROS_DOMAIN_ID", "0") or 0)
     if not 0 <= domain_id <= 232:

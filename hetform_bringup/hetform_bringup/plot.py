@@ -22,7 +22,7 @@ from typing import Sequence
 import numpy as np
 
 from hetform_agent.common import EXIT_FAILED, EXIT_OK, LEADER_ID
-from hetform_bringup.bag import BagError
+from hetform_bringup.bag import BAG_ARGUMENT_HELP, BagError
 from hetform_bringup.report import (SETTLING_THRESHOLD_M, LinkEvent, ReportError, RunData, check_times,
                                     error_norms, link_events, load_run, parse_times, rms_series, settling_time)
 
@@ -220,7 +220,7 @@ def add_plot_arguments(subparsers) -> argparse.ArgumentParser:
     parser = subparsers.add_parser(
         "plot", help="figures of a recording (trajectories, RMS error), like the paper's Figs. 4-7",
         description="Write PNG figures of a recorded run, computed from its ground truth.")
-    parser.add_argument("bag", help="bag folder (or .mcap file)")
+    parser.add_argument("bag", help=BAG_ARGUMENT_HELP)
     parser.add_argument("--out", metavar="DIR", help="output folder (default: BAG/plots)")
     parser.add_argument("--at", metavar="T1,T2,...", help="snapshot times [s] (default: start, middle, end)")
     parser.set_defaults(handler=run_plot)

@@ -32,7 +32,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 
 from hetform_agent.common import EXIT_FAILED, EXIT_OK, ns_to_stamp
 from hetform_agent.topics import CLOCK_TOPIC, clock_qos
-from hetform_bringup.bag import BagError, BagReader, QosSpec
+from hetform_bringup.bag import BAG_ARGUMENT_HELP, BagError, BagReader, QosSpec
 from hetform_bringup.interfaces import InterfaceError, message_class
 
 CLOCK_PERIOD_S = 0.025
@@ -164,7 +164,7 @@ def add_replay_arguments(subparsers) -> argparse.ArgumentParser:
         "replay", help="republish a recording with its original timing and /clock",
         description="Republish a recorded bag's messages (the recorded bytes) with their original "
                     "spacing and a /clock, like 'ros2 bag play --clock'.")
-    parser.add_argument("bag", help="bag folder (or .mcap file)")
+    parser.add_argument("bag", help=BAG_ARGUMENT_HELP)
     parser.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1)")
     parser.add_argument("--topics", nargs="+", metavar="TOPIC", help="replay only these topics")
     parser.add_argument("--loop", action="store_true", help="start again at the end until Ctrl-C")

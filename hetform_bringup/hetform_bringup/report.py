@@ -43,7 +43,7 @@ from hetform_agent.topics import (
     AGENT_EVENTS_TOPIC, CLOCK_TOPIC, GNSS_TOPIC, GROUND_TRUTH_TOPIC, RUN_STATS_TOPIC, cmd_topic, motion_topic,
     neighbor_motion_topic, relative_pose_topic, status_topic,
 )
-from hetform_bringup.bag import BagError, BagReader, TopicInfo, header_stamp_ns, stamp_first
+from hetform_bringup.bag import BAG_ARGUMENT_HELP, BagError, BagReader, TopicInfo, header_stamp_ns, stamp_first
 from hetform_bringup.interfaces import msg_definition, type_hash
 from hetform_bringup.recorder import ATTACHMENT_KEY, SCENARIO_ATTACHMENT, WALL_END_KEY, WALL_START_KEY
 from hetform_bringup.timeline import AgentEventRecord, mode_periods, timeline_lines
@@ -499,7 +499,7 @@ def add_report_arguments(subparsers) -> argparse.ArgumentParser:
         "report", help="formation metrics of a recording (from its ground truth)",
         description="RMS formation error at checkpoints, settling time, max and heading error, time per "
                     "controller mode, messages lost and real-time factor of a recorded run.")
-    parser.add_argument("bag", help="bag folder (or .mcap file)")
+    parser.add_argument("bag", help=BAG_ARGUMENT_HELP)
     parser.add_argument("--json", action="store_true", help="print JSON instead of text")
     parser.add_argument("--at", metavar="T1,T2,...", help="checkpoint times [s] (default: every 5 s and the end)")
     parser.add_argument("--threshold", type=float, default=SETTLING_THRESHOLD_M, metavar="M",

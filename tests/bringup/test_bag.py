@@ -15,7 +15,7 @@ from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2.metadata import parse_qos
 
-from hetform_bringup.bag_layout import BagError, header_stamp_ns, stamp_first
+from hetform_bringup.bag_layout import RUN_BAG_FOLDER, RUN_SCENARIO_FILE, BagError, header_stamp_ns, stamp_first
 from hetform_bringup.bag_qos import QosSpec, parse_qos_yaml, qos_yaml
 from hetform_bringup.bag_reader import BagReader
 from hetform_bringup.bag_recover import recover
@@ -156,6 +156,19 @@ def test_bag_reader_round_trip(written_bag):
     with BagReader(bag / "roundtrip_0.mcap") as bare:
         assert bare.counts == dict.fromkeys(TYPES, COUNT)
         assert bare.custom_data["hetform.attachment.scenario.yaml"].startswith("name: roundtrip")
+
+
+def test_a_run_folder_reads_as_the_bag_it_holds(tmp_path, bag):
+    """`hetform run` prints its run folder; report, plot and replay take it for its bag."""
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / RUN_SCENARIO_FILE).write_text("name: roundtrip\n")
+    with pytest.raises(BagError, match="a run folder without a bag"):
+        BagReader(run)
+    bag.rename(run / RUN_BAG_FOLDER)
+    with BagReader(run) as reader:
+        assert reader.path == run / RUN_BAG_FOLDER
+        assert reader.counts == dict.fromkeys(TYPES, COUNT)
 
 
 def test_stamp_detection_follows_the_first_field():
