@@ -7,6 +7,7 @@ A run is a folder (``runs/<scenario>-<time>/``) holding the scenario, the genera
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import os
 import shutil
 import time
@@ -72,6 +73,22 @@ def apply_overrides(scenario: Scenario, *, duration_s: float | None = None, real
     return dataclasses.replace(scenario, timing=timing, record=recording)
 
 
+def new_run_dir(name: str, runs_dir: Path = RUNS_DIR) -> Path:
+    """Create and return ``runs_dir/<name>-<date>-<time>``, with ``-2``, ``-3``, ... when runs
+    started in the same second (a sweep's runs side by side) took that name. Each candidate is
+    claimed by its creation, so two launchers never share one."""
+    stem = runs_dir / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    for n in itertools.count(1):
+        candidate = stem if n == 1 else stem.with_name(f"{stem.name}-{n}")
+        try:
+            candidate.mkdir()
+        except FileExistsError:
+            continue
+        return candidate
+    raise AssertionError("unreachable")
+
+
 def plan_run(scenario_arg: str, *, run_dir: Path | None = None, bag: Path | None = None,
              record: bool | None = None, topics: Sequence[str] = (), duration_s: float | None = None,
              realtime: bool = False, domain_id: int | None = None, controller_preset: str | None = None) -> RunPlan:
@@ -88,7 +105,7 @@ def plan_run(scenario_arg: str, *, run_dir: Path | None = None, bag: Path | None
     scenario = apply_overrides(scenario, duration_s=duration_s, realtime=realtime, record=want_record,
                                controller_preset=controller_preset)
     if run_dir is None:
-        run_dir = RUNS_DIR / f"{scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+        run_dir = new_run_dir(scenario.name)
     run_dir = Path(run_dir)
     if run_dir.exists() and any(run_dir.iterdir()):
         raise LaunchError(f"run folder {run_dir} exists and is not empty")

@@ -9,7 +9,8 @@ import pytest
 import yaml
 
 from hetform_bringup.launch_processes import node_argv
-from hetform_bringup.launch_plan import LaunchError, apply_overrides, plan_run
+from hetform_bringup import launch_plan
+from hetform_bringup.launch_plan import LaunchError, apply_overrides, new_run_dir, plan_run
 from hetform_bringup.params import SIMULATOR_NODE, agent_node_name
 from hetform_bringup.scenario import loads
 from scenario_texts import MINIMAL
@@ -122,6 +123,14 @@ def test_plan_with_a_bag_path_records_there_and_selects_topics(tmp_path):
     assert plan.bag == tmp_path / "elsewhere"
     assert plan.topics == [("/sim/ground_truth", "hetform_msgs/msg/GroundTruth"),
                            ("/agent_1/status", "hetform_msgs/msg/FormationStatus")]
+
+
+def test_runs_started_in_the_same_second_get_folders_of_their_own(tmp_path, monkeypatch):
+    monkeypatch.setattr(launch_plan.time, "strftime", lambda _format: "20261225-120000")
+    folders = [new_run_dir("quickstart", tmp_path / "runs") for _ in range(3)]
+    assert [f.name for f in folders] == ["quickstart-20261225-120000", "quickstart-20261225-120000-2",
+                                         "quickstart-20261225-120000-3"]
+    assert all(f.is_dir() and not any(f.iterdir()) for f in folders)
 
 
 def test_plan_refuses_a_used_run_folder_and_a_bad_domain(tmp_path):
