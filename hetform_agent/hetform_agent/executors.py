@@ -14,22 +14,21 @@ process hangs, busy, until SIGKILL. With a finite timeout it returns when the fu
 or the timeout passes, so :func:`spin_until_done` always passes one. It checks that timeout
 only when its event queue runs empty, though: with the whole graph on one executor (``hetform
 run --in-process``) the queue never empties, and one spin with a 10 ms timeout lasted the whole
-run. :class:`SpinSlices` ends each slice with a timer instead.
+run. :class:`SpinSlices` checks the time after every callback instead.
 """
 from __future__ import annotations
 
 import contextlib
 import os
 import signal
+import time
 from typing import Iterator
 
-from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.utilities import get_default_context
 from rclpy.exceptions import InvalidHandle
 from rclpy.executors import Executor, ExternalShutdownException, SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
-from rclpy.node import Node
 from rclpy.task import Future
 
 SPIN_POLL_S = 0.5
@@ -101,29 +100,27 @@ def spin_until_done(executor: Executor, future: Future) -> None:
 class SpinSlices:
     """Spin an executor in slices of about ``period_s`` of wall time, however busy it is.
 
-    A supervisor loop (the launcher's) does its own checks between slices: one call per event
-    (``spin_once``) would repeat those checks for every message of every step. A steady-clock
-    timer of ``node`` completes each slice's future, which stops the EventsExecutor's event loop
-    after the callback it is running, also when events never stop coming (the module docstring);
-    the spin's own timeout still ends a slice in which nothing at all happens.
+    A supervisor loop (the launcher's) does its own checks between slices: returning after
+    every event would repeat those checks for every message of every step. A slice is a loop of
+    ``spin_once``, each of which returns after one callback (one subscription's ready messages,
+    or one timer), with the time left checked after each: the EventsExecutor's own timeout is
+    seen only when its event queue is empty, and with a whole graph on one executor it never is
+    (the module docstring). Not ``spin_until_future_complete`` on a future that a timer
+    completes, as before: on Jazzy's EventsExecutor each call of that leaks 32 bytes, 3 KB a
+    second at 100 slices a second (docs/realtime.md#executors).
 
-    :param executor: the executor that spins ``node``.
-    :param node: hosts the timer (the launcher's watch node), for as long as it lives.
+    :param executor: the executor to spin.
     :param period_s: length of a slice [s].
     """
 
-    def __init__(self, executor: Executor, node: Node, period_s: float) -> None:
+    def __init__(self, executor: Executor, period_s: float) -> None:
         self._executor = executor
         self._period_s = period_s
-        self._slice = Future()
-        # The node keeps the timer for as long as it lives (destroy_node takes it along).
-        node.create_timer(period_s, self._end_slice, clock=Clock(clock_type=ClockType.STEADY_TIME))
-
-    def _end_slice(self) -> None:
-        if not self._slice.done():
-            self._slice.set_result(None)
 
     def spin(self) -> None:
         """Run callbacks for one slice, then return."""
-        self._slice = Future()
-        self._executor.spin_until_future_complete(self._slice, timeout_sec=self._period_s)
+        end = time.monotonic() + self._period_s
+        remaining = self._period_s
+        while remaining > 0.0:
+            self._executor.spin_once(timeout_sec=remaining)
+            remaining = end - time.monotonic()

@@ -49,7 +49,10 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
     import rclpy
     from rclpy.context import Context
 
-    from hetform_agent.executors import SpinSlices, make_executor
+    from rclpy.clock import Clock, ClockType
+    from rclpy.executors import ExternalShutdownException
+
+    from hetform_agent.executors import make_executor, spin_until_done
     from hetform_agent.node import AgentNode
     from hetform_sim.node import SimulatorNode
 
@@ -82,36 +85,41 @@ def run_in_process(plan: RunPlan, progress: Progress, report=print, timings: lis
         nodes.append(sim)
         for n in nodes:
             executor.add_node(n)
-        # One executor runs the whole graph, so its event queue is never empty while the run goes:
-        # only a timer ends a slice (SpinSlices).
-        slices = SpinSlices(executor, launcher_node, SUPERVISE_PERIOD_S)
+        stops = scenario.agent_stops()
+        retired: list = []
 
         def stop(agent: int) -> None:
             node = agents[agent]
             executor.remove_node(node)
-            # Events queued for its subscriptions before the removal still run, and the executor
-            # lets go of them only when it gets to the removal: two slices, so that the second ends
-            # after it; destroyed earlier, the node's callbacks would publish on destroyed handles.
-            slices.spin()
-            slices.spin()
-            node.destroy_node()
-            nodes.remove(node)
+            # Events queued for its subscriptions before the removal still run, so the node is
+            # destroyed at the next tick, whose event the executor queues after the removal;
+            # destroyed at once, its callbacks would publish on destroyed handles.
+            retired.append(node)
 
-        stops = scenario.agent_stops()
-        while not sim.done.done():
-            slices.spin()
+        def supervise() -> None:
+            nonlocal code
+            while retired:
+                node = retired.pop()
+                node.destroy_node()
+                nodes.remove(node)
             progress.update(watch)
             stop_due_agents(stops, watch, stop, report)
             for child, exit_code in group.unexpected_exits():
                 report(f"error: {child.name} died ({kill_signal_name(exit_code)}): "
                        f"{child.last_log_line() or 'no output'}; the run goes on unrecorded")
                 code = EXIT_NODE_DIED
+
+        # The supervisor is a callback of the graph's one executor, not a loop between slices of
+        # spinning: returning from the executor after every callback cost the graph 3-10 % of its
+        # speed, and a slice per future leaks (docs/realtime.md#executors).
+        launcher_node.create_timer(SUPERVISE_PERIOD_S, supervise, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        spin_until_done(executor, sim.done)
         await_run_stats(executor, watch)
         outcome = sim.done.result()
         if outcome.exit_code != 0:
             code = failed_run_code(outcome.exit_code)
             report(f"error: {outcome.message}")
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ExternalShutdownException):
         code = EXIT_INTERRUPTED
         report("interrupted: stopping every node")
     finally:

@@ -168,7 +168,7 @@ def run_processes(plan: RunPlan, progress: Progress, report=print, wrap=None, ti
     node = watch_node(context, watch, scenario.node_ids)
     executor = make_executor(context)
     executor.add_node(node)
-    slices = SpinSlices(executor, node, SUPERVISE_PERIOD_S)
+    slices = SpinSlices(executor, SUPERVISE_PERIOD_S)
     logs = plan.run_dir / "logs"
     stops = scenario.agent_stops()
     restarted: set[int] = set()

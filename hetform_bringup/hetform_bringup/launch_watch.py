@@ -27,8 +27,9 @@ RUN_STATS_WAIT_S = 2.0
 """Longest the launcher waits for /sim/run_stats after the simulator ended [s]."""
 PROGRESS_PERIOD_S = 0.5
 SUPERVISE_PERIOD_S = 0.01
-"""How often a launcher loop checks its children and the scenario's stop_agent times between
-callbacks [s] (``SpinSlices``; a 20-step participant window lets the simulator run ahead that far)."""
+"""How often a launcher checks its children and the scenario's stop_agent times [s]: between
+slices of spinning (``SpinSlices``) or, in process, on a timer (a 20-step participant window
+lets the simulator run ahead that far)."""
 UNANSWERED_START_S = 2.0
 """Wall seconds a lockstep run may stand at step 0 before the launcher restarts, once, each agent
 process whose first status has not arrived on /agent_<i>/mode (docs/faults.md#deaf-start). A

@@ -26,7 +26,7 @@ def test_a_slice_runs_every_ready_callback_then_returns(ros_context):
     executor = make_executor(ros_context)
     node = _ticking_node(ros_context, ticks)
     executor.add_node(node)
-    slices = SpinSlices(executor, node, 0.2)
+    slices = SpinSlices(executor, 0.2)
     start = time.monotonic()
     slices.spin()
     took = time.monotonic() - start
@@ -38,7 +38,7 @@ def test_a_slice_runs_every_ready_callback_then_returns(ros_context):
 
 def test_a_slice_ends_while_the_event_queue_never_empties(ros_context):
     """Two nodes ping-pong on one executor, as a whole in-process graph does: a spin's own
-    timeout is never seen (the queue is never empty), the slice's timer still ends it."""
+    timeout is never seen (the queue is never empty), the slice's own clock still ends it."""
     executor = make_executor(ros_context)
     ping, pong = Node("ping", context=ros_context), Node("pong", context=ros_context)
     to_pong, to_ping = ping.create_publisher(Int64, "ping", 10), pong.create_publisher(Int64, "pong", 10)
@@ -53,7 +53,7 @@ def test_a_slice_ends_while_the_event_queue_never_empties(ros_context):
     ping.create_subscription(Int64, "pong", on_pong, 10)
     for n in (ping, pong):
         executor.add_node(n)
-    slices = SpinSlices(executor, ping, 0.01)
+    slices = SpinSlices(executor, 0.01)
     slices.spin()  # discovery of the two endpoints
     try:
         to_pong.publish(Int64(data=1))
@@ -72,6 +72,34 @@ def test_a_slice_ends_while_the_event_queue_never_empties(ros_context):
         for n in (ping, pong):
             executor.remove_node(n)
             n.destroy_node()
+
+
+def _rss_kib() -> int:
+    with open("/proc/self/status", encoding="ascii") as status:
+        return int(next(line for line in status if line.startswith("VmRSS:")).split()[1])
+
+
+def test_slices_do_not_grow_the_process(ros_context):
+    """A launcher spins 100 slices a second for the whole run. Ending each slice through
+    spin_until_future_complete grew the process by 32 bytes a slice (Jazzy's EventsExecutor):
+    30000 slices, about five minutes of a run, were 940 KiB."""
+    ticks: list[float] = []
+    executor = make_executor(ros_context)
+    node = _ticking_node(ros_context, ticks)
+    executor.add_node(node)
+    slices = SpinSlices(executor, 1e-5)
+    try:
+        for _ in range(2000):
+            slices.spin()
+        before = _rss_kib()
+        for _ in range(30000):
+            slices.spin()
+        grown = _rss_kib() - before
+    finally:
+        executor.remove_node(node)
+        node.destroy_node()
+    assert ticks, "the node's timer never ran in a slice"
+    assert grown < 300, f"30000 slices grew the process by {grown} KiB"
 
 
 def test_spin_until_done_returns_once_the_future_completes(ros_context):
