@@ -106,10 +106,11 @@ def plan_run(scenario_arg: str, *, run_dir: Path | None = None, bag: Path | None
                                controller_preset=controller_preset)
     if run_dir is None:
         run_dir = new_run_dir(scenario.name)
-    run_dir = Path(run_dir)
-    if run_dir.exists() and any(run_dir.iterdir()):
-        raise LaunchError(f"run folder {run_dir} exists and is not empty")
-    run_dir.mkdir(parents=True, exist_ok=True)
+    else:
+        run_dir = Path(run_dir)
+        if run_dir.exists() and any(run_dir.iterdir()):
+            raise LaunchError(f"run folder {run_dir} exists and is not empty")
+        run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "logs").mkdir(exist_ok=True)
     shutil.copyfile(path, run_dir / RUN_SCENARIO_FILE)
     participants = [LAUNCHER_PARTICIPANT] + (["recorder"] if scenario.record.enabled else [])
